@@ -1,0 +1,109 @@
+//! Contact bonds: the glue at a grain contact (PFC2D's contact-bond model).
+//!
+//! A contact bond is a pair of elastic springs at the contact point with a normal (tensile) and a
+//! shear strength, both forces. The scene gives the strengths as stresses, as the seed paper's
+//! Table 1 does (MPa); they become forces over the bond section 2·min(R1, R2)·t — the bond's
+//! width is the smaller diameter, its depth the disk thickness — so a 100 MPa bond between disks of
+//! 0.3 mm and 0.4 mm radius with t = 1 m holds 100e6 · 0.6e-3 · 1 = 60 kN in tension.
+//!
+//! Each bond draws its two strengths from normal distributions (mean, standard deviation)
+//! truncated at zero: draws at or below zero are redrawn, so the distribution is the normal one
+//! conditioned on positive values.
+
+use rand::Rng;
+use rand_distr::{Distribution, Normal};
+use serde::{Deserialize, Serialize};
+
+/// An intact contact bond; its strengths are forces, N.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ContactBond {
+    /// Tensile force at which the bond breaks, N.
+    pub normal_strength_n: f64,
+    /// Shear force at which the bond breaks, N.
+    pub shear_strength_n: f64,
+}
+
+/// How a bond failed: the micro-crack type, which is also the acoustic-emission event type.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum CrackKind {
+    /// Tensile force above the normal strength.
+    Tensile,
+    /// Shear force above the shear strength.
+    Shear,
+}
+
+impl CrackKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            CrackKind::Tensile => "tensile",
+            CrackKind::Shear => "shear",
+        }
+    }
+}
+
+/// The bond section 2·min(R1,R2)·t, m², that turns a strength in Pa into a force in N.
+pub fn bond_section(r1: f64, r2: f64, thickness: f64) -> f64 {
+    2.0 * r1.min(r2) * thickness
+}
+
+/// A truncated normal distribution of strength (any unit): mean and standard deviation of the
+/// parent normal, draws at or below zero rejected.
+#[derive(Debug, Clone, Copy)]
+pub struct StrengthDistribution {
+    mean: f64,
+    normal: Option<Normal<f64>>,
+}
+
+impl StrengthDistribution {
+    pub fn new(mean: f64, sd: f64) -> Self {
+        let normal = if sd > 0.0 {
+            Some(Normal::new(mean, sd).expect("sd is positive and finite"))
+        } else {
+            None
+        };
+        Self { mean, normal }
+    }
+
+    pub fn sample<R: Rng>(&self, rng: &mut R) -> f64 {
+        let Some(normal) = self.normal else {
+            return self.mean.max(0.0);
+        };
+        // With the mean at or below zero almost every draw would be rejected; such a bond is as
+        // good as absent, so it gets a vanishing strength instead of an endless loop.
+        if self.mean <= 0.0 {
+            return 0.0;
+        }
+        loop {
+            let v = normal.sample(rng);
+            if v > 0.0 {
+                return v;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    #[test]
+    fn truncated_normal_keeps_the_mean_when_truncation_is_rare() {
+        let d = StrengthDistribution::new(100.0, 25.0);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let n = 200_000;
+        let draws: Vec<f64> = (0..n).map(|_| d.sample(&mut rng)).collect();
+        assert!(draws.iter().all(|&v| v > 0.0));
+        let mean = draws.iter().sum::<f64>() / n as f64;
+        let var = draws.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n as f64;
+        // Truncation at 4 sd moves the mean by ~1e-4 sd; sampling error of the mean is
+        // 25/sqrt(2e5) = 0.056, so 0.3 is 5 standard errors.
+        assert!((mean - 100.0).abs() < 0.3, "mean {mean}");
+        assert!((var.sqrt() - 25.0).abs() < 0.3, "sd {}", var.sqrt());
+    }
+
+    #[test]
+    fn section_is_the_smaller_diameter_times_thickness() {
+        assert_eq!(bond_section(0.3e-3, 0.4e-3, 1.0), 0.6e-3);
+    }
+}

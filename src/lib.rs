@@ -1,0 +1,23 @@
+//! rockdem: a 2D bonded-particle discrete element model of rock, in the family of PFC2D.
+//!
+//! The physics core — particles, contacts, bonds, walls, the solver, specimen genesis, loading
+//! tests, measurement and acoustic emission — does no file I/O and knows nothing of rendering or
+//! a GUI. `output` and `plot` (files and pictures) and the CLI build on it.
+//! See ARCHITECTURE.md for the map and the flow of data.
+
+pub mod ae;
+pub mod bonds;
+pub mod calibrate;
+pub mod contacts;
+pub mod job;
+pub mod loading;
+pub mod measurement;
+pub mod model;
+pub mod particles;
+pub mod scene;
+pub mod solver;
+pub mod specimen;
+pub mod walls;
+
+pub mod output;
+pub mod plot;

@@ -1,0 +1,377 @@
+//! The `rockdem` command line: thin, over the library.
+
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+use rockdem::calibrate::{calibrate, Targets};
+use rockdem::job::{self, JobError, JobObserver};
+use rockdem::loading::{Control, Progress};
+use rockdem::output::{self, Staging};
+use rockdem::scene::{Scene, SceneError, MPA};
+use rockdem::specimen::GenesisStage;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+#[derive(Parser)]
+#[command(
+    name = "rockdem",
+    version,
+    about = "2D bonded-particle DEM of rock (PFC2D-style contact bonds): build a specimen, load it, read UCS, E, ν, CIS, CDS and AE.",
+    long_about = "rockdem builds a bonded disk specimen from a scene file (RON, see scenes/heishan_ucs.ron \
+for every field with its unit and default), loads it in a laboratory test and writes what a rock \
+mechanic reads off it.\n\nExamples:\n  rockdem run scenes/heishan_ucs.ron --out results/heishan\n  \
+rockdem calibrate scenes/heishan_ucs.ron --target ucs_mpa=132.3,young_gpa=12.0 --out results/cal\n  \
+rockdem bench --particles 20000\n\nExit status: 0 done, 1 failed, 2 bad input (scene, file, value)."
+)]
+struct Cli {
+    /// Worker threads (default: all cores; also RAYON_NUM_THREADS). Results do not depend on it.
+    #[arg(long, global = true)]
+    threads: Option<usize>,
+    /// No progress display on stderr.
+    #[arg(long, short, global = true)]
+    quiet: bool,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run the scene's test and write summary.json, curve.csv, cracks.csv, ae.csv, curve.png and
+    /// cracks.png into DIR (all of them, or none: a failed run leaves only DIR.partial).
+    Run {
+        /// The scene file (RON).
+        scene: PathBuf,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+        /// Override the scene's seed.
+        #[arg(long)]
+        seed: Option<u64>,
+    },
+    /// Scale stiffness and bond strengths until UCS and E match targets; writes the calibrated
+    /// scene (calibrated.ron), a log of every iteration (calibration.csv) and the final run.
+    Calibrate {
+        scene: PathBuf,
+        /// Targets, e.g. ucs_mpa=132.3,young_gpa=12.0.
+        #[arg(long)]
+        target: String,
+        #[arg(long)]
+        out: PathBuf,
+        /// Relative tolerance on both targets.
+        #[arg(long, default_value_t = 0.02)]
+        tolerance: f64,
+        #[arg(long, default_value_t = 8)]
+        max_iterations: usize,
+    },
+    /// Time the solver on a bonded specimen under compression: particle-steps per second.
+    Bench {
+        /// Approximate particle count of the specimen (2:1 tall, Heishan material).
+        #[arg(long, default_value_t = 20_000)]
+        particles: usize,
+        /// Timed steps (after genesis and a short start-up of loading).
+        #[arg(long, default_value_t = 3000)]
+        steps: u64,
+    },
+    /// Parse and validate a scene without running it.
+    Check { scene: PathBuf },
+}
+
+/// Bad input: reported with exit status 2.
+#[derive(Debug, thiserror::Error)]
+enum InputError {
+    #[error("cannot read scene file {path}: {source}")]
+    Read {
+        path: String,
+        source: std::io::Error,
+    },
+    #[error("{0}")]
+    Scene(#[from] SceneError),
+    #[error("{0}")]
+    Job(#[from] JobError),
+    #[error("--target {0}: expected ucs_mpa=VALUE,young_gpa=VALUE")]
+    Target(String),
+}
+
+fn main() {
+    let cli = Cli::parse();
+    if let Some(n) = cli.threads {
+        if let Err(e) = rayon::ThreadPoolBuilder::new().num_threads(n).build_global() {
+            eprintln!("error: cannot start {n} threads: {e}");
+            std::process::exit(1);
+        }
+    }
+    let result = match &cli.command {
+        Command::Run { scene, out, seed } => cmd_run(scene, out, *seed, cli.quiet),
+        Command::Calibrate {
+            scene,
+            target,
+            out,
+            tolerance,
+            max_iterations,
+        } => cmd_calibrate(scene, target, out, *tolerance, *max_iterations, cli.quiet),
+        Command::Bench { particles, steps } => cmd_bench(*particles, *steps),
+        Command::Check { scene } => load_scene(scene).map(|s| {
+            println!("{}: valid scene `{}`", scene.display(), s.name);
+        }),
+    };
+    if let Err(e) = result {
+        let code = if e.downcast_ref::<InputError>().is_some() { 2 } else { 1 };
+        eprintln!("error: {e:#}");
+        std::process::exit(code);
+    }
+}
+
+fn load_scene(path: &Path) -> Result<Scene> {
+    let text = std::fs::read_to_string(path).map_err(|source| InputError::Read {
+        path: path.display().to_string(),
+        source,
+    })?;
+    Ok(Scene::from_ron_str(&text, &path.display().to_string()).map_err(InputError::from)?)
+}
+
+/// A spinner on stderr showing genesis stages and test progress.
+struct Bar {
+    bar: Option<ProgressBar>,
+    label: String,
+}
+
+impl Bar {
+    fn new(quiet: bool, label: &str) -> Self {
+        let bar = (!quiet).then(|| {
+            let b = ProgressBar::new_spinner();
+            b.set_style(
+                ProgressStyle::with_template("{spinner} {prefix} [{elapsed_precise}] {msg}")
+                    .expect("valid template"),
+            );
+            b.set_prefix(label.to_string());
+            b.enable_steady_tick(Duration::from_millis(200));
+            b
+        });
+        Self {
+            bar,
+            label: label.to_string(),
+        }
+    }
+    fn finish(&self) {
+        if let Some(b) = &self.bar {
+            b.finish_and_clear();
+        }
+    }
+}
+
+impl JobObserver for Bar {
+    fn genesis(&mut self, stage: GenesisStage) {
+        if let Some(b) = &self.bar {
+            b.set_message(match stage {
+                GenesisStage::Expanding { stage, of } => format!("genesis: expanding {stage}/{of}"),
+                GenesisStage::Servo { step } => format!("genesis: installing isotropic stress (step {step})"),
+                GenesisStage::Settling => "genesis: bonding and settling".into(),
+            });
+        }
+    }
+    fn test(&mut self, p: Progress) -> Control {
+        if let Some(b) = &self.bar {
+            let r = p.row;
+            b.set_message(format!(
+                "{}: step {} strain {:.3} % stress {:.1} MPa (peak {:.1}) cracks {} tensile / {} shear",
+                self.label,
+                r.step,
+                100.0 * r.strain_axial,
+                r.stress / MPA,
+                p.peak_stress / MPA,
+                r.cracks_tensile,
+                r.cracks_shear
+            ));
+        }
+        Control::Continue
+    }
+}
+
+fn write_run(dir: &Path, scene: &Scene, out: &job::JobOutcome, wall_s: f64) -> Result<PathBuf> {
+    let staging = Staging::new(dir)?;
+    output::write_curve(&staging.path("curve.csv"), &out.record.curve)?;
+    output::write_cracks(&staging.path("cracks.csv"), &out.record.cracks)?;
+    output::write_ae(&staging.path("ae.csv"), out)?;
+    let title = format!("{} — UCS {:.1} MPa, E {:.2} GPa", scene.name, out.results.ucs / MPA, out.results.young_tangent / 1e9);
+    rockdem::plot::curve_png(&staging.path("curve.png"), &title, out)?;
+    rockdem::plot::cracks_png(&staging.path("cracks.png"), &format!("{} — cracks at the end", scene.name), out)?;
+    std::fs::write(staging.path("scene.ron"), scene.to_ron_string())?;
+    output::write_json(&staging.path("summary.json"), &output::summary(scene, out, wall_s))?;
+    staging.commit()
+}
+
+fn cmd_run(path: &Path, dir: &Path, seed: Option<u64>, quiet: bool) -> Result<()> {
+    let mut scene = load_scene(path)?;
+    if let Some(s) = seed {
+        scene.seed = s;
+    }
+    let t0 = Instant::now();
+    let mut bar = Bar::new(quiet, &scene.name);
+    let out = job::run(&scene, &mut bar).map_err(InputError::from)?;
+    bar.finish();
+    let wall_s = t0.elapsed().as_secs_f64();
+    for w in &out.warnings {
+        eprintln!("warning: {w}");
+    }
+    let written = write_run(dir, &scene, &out, wall_s)?;
+    let r = &out.results;
+    println!(
+        "{}: UCS {:.1} MPa, E {:.2} GPa, ν {:.3}, CIS {}, CDS {}, cracks {} tensile / {} shear, {} particles, {} steps in {:.1} s ({:.2e} particle-steps/s)\nresults in {}",
+        scene.name,
+        r.ucs / MPA,
+        r.young_tangent / 1e9,
+        r.poisson,
+        r.cis.map(|v| format!("{:.1} MPa", v / MPA)).unwrap_or("-".into()),
+        r.cds.map(|v| format!("{:.1} MPa", v / MPA)).unwrap_or("-".into()),
+        r.cracks_tensile,
+        r.cracks_shear,
+        out.specimen.model.particles.len(),
+        out.record.steps,
+        wall_s,
+        out.particle_steps_per_s,
+        written.display()
+    );
+    Ok(())
+}
+
+fn parse_targets(text: &str) -> Result<Targets, InputError> {
+    let (mut ucs, mut young) = (None, None);
+    for part in text.split(',') {
+        let (k, v) = part
+            .split_once('=')
+            .ok_or_else(|| InputError::Target(text.into()))?;
+        let v: f64 = v.trim().parse().map_err(|_| InputError::Target(text.into()))?;
+        if !(v.is_finite() && v > 0.0) {
+            return Err(InputError::Target(text.into()));
+        }
+        match k.trim() {
+            "ucs_mpa" => ucs = Some(v * MPA),
+            "young_gpa" => young = Some(v * 1e9),
+            _ => return Err(InputError::Target(text.into())),
+        }
+    }
+    match (ucs, young) {
+        (Some(ucs), Some(young)) => Ok(Targets { ucs, young }),
+        _ => Err(InputError::Target(text.into())),
+    }
+}
+
+fn cmd_calibrate(
+    path: &Path,
+    target: &str,
+    dir: &Path,
+    tolerance: f64,
+    max_iterations: usize,
+    quiet: bool,
+) -> Result<()> {
+    let base = load_scene(path)?;
+    let targets = parse_targets(target)?;
+    let t0 = Instant::now();
+    let mut last: Option<job::JobOutcome> = None;
+    let mut measure = |s: &Scene| -> Result<(f64, f64), InputError> {
+        let mut bar = Bar::new(quiet, "calibrating");
+        let out = job::run(s, &mut bar)?;
+        bar.finish();
+        let v = (out.results.ucs, out.results.young_tangent);
+        last = Some(out);
+        Ok(v)
+    };
+    let mut log = |it: &rockdem::calibrate::Iteration| {
+        eprintln!(
+            "iteration {}: stiffness ×{:.4}, strength ×{:.4} → UCS {:.2} MPa ({:+.2} %), E {:.3} GPa ({:+.2} %)",
+            it.iteration,
+            it.stiffness_factor,
+            it.strength_factor,
+            it.ucs_mpa,
+            100.0 * it.ucs_error,
+            it.young_gpa,
+            100.0 * it.young_error
+        );
+    };
+    let (mut calibrated, converged, history) =
+        calibrate(&base, targets, tolerance, max_iterations, &mut measure, &mut log)?;
+    calibrated.name = format!("{} (calibrated)", base.name);
+    let staging = Staging::new(dir)?;
+    let mut w = csv::Writer::from_path(staging.path("calibration.csv"))?;
+    for it in &history {
+        w.serialize(it)?;
+    }
+    w.flush()?;
+    let header = format!(
+        "// Calibrated by `rockdem calibrate` to UCS {:.2} MPa and E {:.3} GPa within {:.1} % ({}),\n// from {}.\n",
+        targets.ucs / MPA,
+        targets.young / 1e9,
+        100.0 * tolerance,
+        if converged { "converged" } else { "NOT converged: best iteration kept" },
+        path.display()
+    );
+    std::fs::write(staging.path("calibrated.ron"), header + &calibrated.to_ron_string())?;
+    let written = staging.commit()?;
+    // The final run's own outputs, beside the calibration. A converged calibration's last
+    // iteration ran exactly the calibrated scene (the run is deterministic); otherwise the best
+    // iteration is run again.
+    let final_run = match last {
+        Some(out) if converged => out,
+        _ => job::run(&calibrated, &mut Bar::new(quiet, "best iteration"))?,
+    };
+    write_run(&written.join("run"), &calibrated, &final_run, t0.elapsed().as_secs_f64())
+        .context("writing the calibrated run")?;
+    println!(
+        "{} after {} iterations: {}\ncalibrated scene in {}",
+        if converged { "converged" } else { "did not converge" },
+        history.len(),
+        history
+            .last()
+            .map(|i| format!("UCS {:.2} MPa, E {:.3} GPa", i.ucs_mpa, i.young_gpa))
+            .unwrap_or_default(),
+        written.join("calibrated.ron").display()
+    );
+    if !converged {
+        anyhow::bail!("calibration did not reach {:.1} % in {max_iterations} iterations", 100.0 * tolerance);
+    }
+    Ok(())
+}
+
+fn cmd_bench(particles: usize, steps: u64) -> Result<()> {
+    let mut scene = Scene::from_ron_str("Scene(version: 1, name: \"bench\")", "bench")?;
+    // Width:height 1:2 with Heishan's radii: area per particle ≈ π·1.805·Rmin² / (1 − n).
+    let n = scene.specimen.porosity;
+    let area = particles as f64 * std::f64::consts::PI * 1.805 * scene.specimen.r_min_m.powi(2)
+        / (1.0 - n);
+    scene.specimen.width_m = (area / 2.0).sqrt();
+    scene.specimen.height_m = 2.0 * scene.specimen.width_m;
+    eprintln!(
+        "building a {:.1} × {:.1} mm specimen of ~{particles} particles …",
+        scene.specimen.width_m * 1e3,
+        scene.specimen.height_m * 1e3
+    );
+    let (mut specimen, mut solver) = rockdem::specimen::build(&scene, &mut |_| {});
+    let model = &mut specimen.model;
+    let top = model
+        .walls
+        .iter()
+        .position(|w| w.role == rockdem::walls::WallRole::TopPlaten)
+        .expect("top platen");
+    model.walls[top].vel = glam::DVec2::new(0.0, -scene.loading.platen_velocity_m_s);
+    for _ in 0..500 {
+        solver.step(model);
+    }
+    let bonds0 = model.bond_count();
+    let rebuilds0 = solver.rebuilds();
+    let t0 = Instant::now();
+    for _ in 0..steps {
+        solver.step(model);
+    }
+    let s = t0.elapsed().as_secs_f64();
+    let n = model.particles.len();
+    println!(
+        "bench: {n} particles, {} bonds ({} contacts in the list), {steps} steps in {s:.3} s on {} threads: {:.3e} particle-steps/s, {:.3e} contact-steps/s, {} neighbour rebuilds",
+        bonds0,
+        model.contacts.len(),
+        rayon::current_num_threads(),
+        n as f64 * steps as f64 / s,
+        model.contacts.len() as f64 * steps as f64 / s,
+        solver.rebuilds() - rebuilds0
+    );
+    Ok(())
+}

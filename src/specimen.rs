@@ -1,0 +1,351 @@
+//! Specimen genesis: a bonded disk assembly of the scene's size and porosity, PFC style.
+//!
+//! The procedure (after Potyondy & Cundall 2004), all of it deterministic from the scene seed:
+//! 1. Radii uniform in [Rmin, Rmax] are drawn until their area fills (1 − n) of the box, then
+//!    scaled (by a factor within 1e-3 of one) so the 2D porosity n is met exactly.
+//! 2. The disks are placed uniformly at random in a box of four frictionless walls at 60 % of
+//!    their radius, and grown to full size in ten stages, cycling between stages. Grain friction
+//!    is zero during genesis so the packing does not lock up loose.
+//! 3. The small isotropic stress σ0 (0.1 MPa by default) is installed by scaling all radii
+//!    uniformly with the walls fixed, which releases most of the stress the expansion locked in;
+//!    then the wall servo holds σ0 on all four walls while the assembly comes to rest. The final
+//!    size and porosity are reported.
+//! 4. Floaters (fewer than three contacts, walls included) are removed, and the particles are
+//!    renumbered in cell order so the contact loop walks memory in order.
+//! 5. Contact bonds are installed on every touching pair, strengths drawn per bond; grain and
+//!    platen friction take their material values; the side walls are removed and the specimen is
+//!    settled between the fixed platens.
+
+use crate::bonds::{bond_section, ContactBond, StrengthDistribution};
+use crate::contacts::{series, LinearLaw};
+use crate::measurement::average_stress;
+use crate::model::{Model, MAX_WALLS};
+use crate::particles::Particles;
+use crate::scene::{Scene, MPA};
+use crate::solver::{Solver, TimeStep};
+use crate::walls::{Servo, Wall, WallRole};
+use glam::DVec2;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+/// A bonded specimen standing between two platens, ready to be loaded.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Specimen {
+    pub model: Model,
+    /// Width at the end of genesis (side-wall separation), m.
+    pub width: f64,
+    /// Height at the end of genesis (platen separation), m.
+    pub height: f64,
+    /// Particles along the left edge in the middle half of the height (lateral-strain gauge).
+    pub left_gauge: Vec<u32>,
+    /// Particles along the right edge in the middle half of the height.
+    pub right_gauge: Vec<u32>,
+    /// Porosity 1 − Σ πR² / (width·height) at the end of genesis.
+    pub porosity: f64,
+    /// Particles removed as floaters.
+    pub floaters_removed: usize,
+    /// Bonds installed.
+    pub bonds: usize,
+    /// Steps spent in genesis.
+    pub genesis_steps: u64,
+}
+
+/// Where genesis is, for a progress display.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum GenesisStage {
+    Expanding { stage: usize, of: usize },
+    Servo { step: u64 },
+    Settling,
+}
+
+const EXPANSION_STAGES: usize = 10;
+const STEPS_PER_STAGE: u64 = 3000;
+const EXPANSION_ENERGY_RATIO: f64 = 1e-2;
+const SETTLED_ENERGY_RATIO: f64 = 1e-4;
+const MAX_RADIUS_CHANGE: f64 = 0.0025;
+const INITIAL_RADIUS_FACTOR: f64 = 0.6;
+const SERVO_TOLERANCE: f64 = 0.05;
+const RADIUS_ITERATIONS: usize = 40;
+const STEPS_PER_RADIUS_ITERATION: u64 = 5000;
+const SERVO_HOLD_STEPS: u64 = 1_000;
+const SETTLE_STEPS: u64 = 1_000;
+
+/// The solver a scene asks for.
+pub fn solver_for(scene: &Scene) -> Solver {
+    let rule = match scene.solver.fixed_timestep_s {
+        Some(dt) => TimeStep::Fixed(dt),
+        None => TimeStep::Auto {
+            safety: scene.solver.timestep_safety,
+        },
+    };
+    Solver::new(scene.solver.skin_over_r_min * scene.specimen.r_min_m, rule)
+}
+
+/// Builds the specimen a scene describes.
+pub fn build(scene: &Scene, progress: &mut dyn FnMut(GenesisStage)) -> (Specimen, Solver) {
+    let spec = &scene.specimen;
+    let mat = &scene.material;
+    let mut rng = ChaCha8Rng::seed_from_u64(scene.seed);
+    let (w, h) = (spec.width_m, spec.height_m);
+    let r_min = spec.r_min_m;
+    let r_max = r_min * spec.r_max_over_r_min;
+
+    let target_area = (1.0 - spec.porosity) * w * h;
+    let mut radii = Vec::new();
+    let mut area = 0.0;
+    loop {
+        let r = if r_max > r_min {
+            rng.random_range(r_min..r_max)
+        } else {
+            r_min
+        };
+        let a = std::f64::consts::PI * r * r;
+        if area + a > target_area {
+            break;
+        }
+        area += a;
+        radii.push(r);
+    }
+    let scale = (target_area / area).sqrt();
+
+    let mut particles = Particles::new(spec.thickness_m, mat.density_kg_m3);
+    for &r in &radii {
+        let r0 = r * scale * INITIAL_RADIUS_FACTOR;
+        let x = rng.random_range(r0..w - r0);
+        let y = rng.random_range(r0..h - r0);
+        particles.push(DVec2::new(x, y), r0);
+    }
+    let final_radius: Vec<f64> = radii.iter().map(|r| r * scale).collect();
+
+    let grain_law = LinearLaw::between_equal_particles(mat.particle_kn_n_per_m, mat.particle_ks(), 0.0);
+    let wall_law = LinearLaw {
+        kn: series(mat.particle_kn_n_per_m, mat.wall_kn()),
+        ks: series(mat.particle_ks(), mat.wall_ks()),
+        friction: 0.0,
+    };
+    let mut model = Model::new(particles, grain_law, scene.solver.local_damping);
+    model.walls = vec![
+        Wall::new(WallRole::BottomPlaten, DVec2::new(0.0, 0.0), wall_law),
+        Wall::new(WallRole::TopPlaten, DVec2::new(0.0, h), wall_law),
+        Wall::new(WallRole::Left, DVec2::new(0.0, 0.0), wall_law),
+        Wall::new(WallRole::Right, DVec2::new(w, 0.0), wall_law),
+    ];
+    let mut solver = solver_for(scene);
+
+    for stage in 1..=EXPANSION_STAGES {
+        progress(GenesisStage::Expanding {
+            stage,
+            of: EXPANSION_STAGES,
+        });
+        let f = INITIAL_RADIUS_FACTOR
+            + (1.0 - INITIAL_RADIUS_FACTOR) * stage as f64 / EXPANSION_STAGES as f64;
+        for (i, r) in final_radius.iter().enumerate() {
+            model.particles.set_radius(i, r * f);
+        }
+        solver.invalidate();
+        settle(&mut model, &mut solver, EXPANSION_ENERGY_RATIO, STEPS_PER_STAGE);
+    }
+
+    let sigma0 = spec.isotropic_stress_mpa * MPA;
+    install_isotropic_stress(&mut model, &mut solver, sigma0, r_min, progress);
+
+    // Floaters out, particles renumbered in cell order.
+    let coordination = model.coordination();
+    let keep: Vec<bool> = coordination.iter().map(|&c| c >= spec.min_contacts).collect();
+    let floaters_removed = keep.iter().filter(|k| !**k).count();
+    let kept: Vec<usize> = (0..keep.len()).filter(|&i| keep[i]).collect();
+    let order = cell_order(&model, &kept, 2.0 * r_max);
+    model.particles.reorder(&order);
+    model.contacts.clear();
+    model.wall_shear = vec![[0.0; MAX_WALLS]; model.particles.len()];
+    solver.invalidate();
+    solver.prepare(&mut model);
+
+    // Bonds, then the material's friction.
+    let normal = StrengthDistribution::new(mat.bond_normal_mean_mpa * MPA, mat.bond_normal_sd_mpa * MPA);
+    let shear = StrengthDistribution::new(mat.bond_shear_mean_mpa * MPA, mat.bond_shear_sd_mpa * MPA);
+    let thickness = spec.thickness_m;
+    let radius = model.particles.radius.clone();
+    let bonds = model.bond_touching_pairs(|i, j| {
+        let section = bond_section(radius[i], radius[j], thickness);
+        ContactBond {
+            normal_strength_n: normal.sample(&mut rng) * section,
+            shear_strength_n: shear.sample(&mut rng) * section,
+        }
+    });
+    model.law.friction = mat.friction;
+
+    let left = model.wall(WallRole::Left).map(|w| w.point.x).unwrap_or(0.0);
+    let right = model.wall(WallRole::Right).map(|w| w.point.x).unwrap_or(w);
+    let bottom = model.wall(WallRole::BottomPlaten).map(|w| w.point.y).unwrap_or(0.0);
+    let top = model.wall(WallRole::TopPlaten).map(|w| w.point.y).unwrap_or(h);
+    let width = right - left;
+    let height = top - bottom;
+    let porosity = 1.0 - model.particles.solid_area() / (width * height);
+    let (mut left_gauge, mut right_gauge) = (Vec::new(), Vec::new());
+    for (i, b) in model.particles.body.iter().enumerate() {
+        let mid = (b.pos.y - bottom - 0.5 * height).abs() < 0.25 * height;
+        if mid && b.pos.x - left < 2.0 * r_max {
+            left_gauge.push(i as u32);
+        }
+        if mid && right - b.pos.x < 2.0 * r_max {
+            right_gauge.push(i as u32);
+        }
+    }
+
+    progress(GenesisStage::Settling);
+    model.remove_walls(&[WallRole::Left, WallRole::Right]);
+    for wall in &mut model.walls {
+        wall.vel = DVec2::ZERO;
+        wall.law.friction = mat.platen_friction;
+    }
+    solver.invalidate();
+    for _ in 0..SETTLE_STEPS {
+        solver.step(&mut model);
+    }
+
+    let genesis_steps = model.step;
+    model.step = 0;
+    model.time = 0.0;
+    (
+        Specimen {
+            model,
+            width,
+            height,
+            left_gauge,
+            right_gauge,
+            porosity,
+            floaters_removed,
+            bonds,
+            genesis_steps,
+        },
+        solver,
+    )
+}
+
+/// Brings the packing to the isotropic stress `sigma0` by scaling all radii uniformly with the
+/// walls fixed (Potyondy & Cundall's procedure), then holds it there with the wall servo while the
+/// assembly settles. Returns the steps taken.
+///
+/// The radius factor is found by Newton steps on the mean stress σ(f): if every radius is scaled
+/// by f, each touching contact's overlap grows by (Ri + Rj)·Δf ≈ d·Δf, so
+/// dσ/df ≈ Σ kn·d² / (2·A·t) over touching contacts (walls: kn·R²/(A·t) each).
+fn install_isotropic_stress(
+    model: &mut Model,
+    solver: &mut Solver,
+    sigma0: f64,
+    r_min: f64,
+    progress: &mut dyn FnMut(GenesisStage),
+) {
+    let t = model.particles.thickness;
+    let box_of = |m: &Model| {
+        let c = |r| m.wall(r).map(|w: &Wall| w.coordinate()).unwrap_or(0.0);
+        (
+            DVec2::new(c(WallRole::Left), c(WallRole::BottomPlaten)),
+            DVec2::new(c(WallRole::Right), c(WallRole::TopPlaten)),
+        )
+    };
+    let tolerance = SERVO_TOLERANCE * sigma0.max(1.0);
+    let mut last: Option<(f64, f64)> = None; // (cumulative radius factor, mean stress)
+    let mut factor = 1.0;
+    for iteration in 0..RADIUS_ITERATIONS {
+        progress(GenesisStage::Servo { step: model.step });
+        settle(model, solver, SETTLED_ENERGY_RATIO, STEPS_PER_RADIUS_ITERATION);
+        let (lo, hi) = box_of(model);
+        let area = (hi.x - lo.x) * (hi.y - lo.y);
+        let stress = average_stress(model, lo, hi);
+        let mean = 0.5 * (stress.x_axis.x + stress.y_axis.y);
+        if iteration > 0 && (mean - sigma0).abs() <= tolerance {
+            break;
+        }
+        let mut stiffness = 0.0;
+        for k in 0..model.contacts.len() {
+            if let Some(g) = model.geometry(k).filter(|g| g.overlap > 0.0) {
+                let d = g.arm_i + g.arm_j;
+                stiffness += model.law.kn * d * d;
+            }
+        }
+        stiffness /= 2.0 * area * t;
+        for w in &model.walls {
+            for i in 0..model.particles.len() {
+                let r = model.particles.radius[i];
+                if w.distance(model.particles.body[i].pos) < r {
+                    stiffness += w.law.kn * r * r / (area * t);
+                }
+            }
+        }
+        if stiffness <= 0.0 {
+            break;
+        }
+        // Contacts open and the packing rearranges as the radii shrink, so the response is softer
+        // than the contact estimate; the secant of the last two iterations (with a 25 % margin
+        // against overshooting into an unjammed packing) says by how much.
+        if let Some((f_prev, s_prev)) = last {
+            let secant = (mean - s_prev) / (factor - f_prev);
+            if secant.is_finite() && secant > 0.0 {
+                stiffness = stiffness.min(1.25 * secant);
+            }
+        }
+        last = Some((factor, mean));
+        let df = ((sigma0 - mean) / stiffness).clamp(-MAX_RADIUS_CHANGE, MAX_RADIUS_CHANGE);
+        factor *= 1.0 + df;
+        for i in 0..model.particles.len() {
+            let r = model.particles.radius[i];
+            model.particles.set_radius(i, r * (1.0 + df));
+        }
+        solver.invalidate();
+    }
+    // Hold σ0 with the servo while the assembly comes to rest.
+    let max_speed = 1e-4 * r_min / model.dt.max(1e-30);
+    let servo = Servo {
+        target: sigma0,
+        relaxation: 0.2,
+        max_speed,
+    };
+    for _ in 0..SERVO_HOLD_STEPS {
+        let (lo, hi) = box_of(model);
+        let dt = model.dt;
+        for slot in 0..model.walls.len() {
+            let wall = model.walls[slot];
+            let area = match wall.role {
+                WallRole::BottomPlaten | WallRole::TopPlaten => (hi.x - lo.x) * t,
+                WallRole::Left | WallRole::Right => (hi.y - lo.y) * t,
+            };
+            let load = solver.wall_load(slot);
+            let stress = load.stress(wall.normal, area);
+            model.walls[slot].vel = servo.velocity(&wall, stress, area, load.stiffness, dt);
+        }
+        solver.step(model);
+    }
+    for w in &mut model.walls {
+        w.vel = DVec2::ZERO;
+    }
+}
+
+/// Cycles until the kinetic energy is below `ratio` × the strain energy (checked every 100 steps,
+/// at least 200 steps), or `max_steps`.
+fn settle(model: &mut Model, solver: &mut Solver, ratio: f64, max_steps: u64) {
+    let mut steps = 0;
+    while steps < max_steps {
+        for _ in 0..100 {
+            solver.step(model);
+        }
+        steps += 100;
+        if steps >= 200 && model.particles.kinetic_energy() <= ratio * model.strain_energy() {
+            break;
+        }
+    }
+}
+
+/// The kept particles in row-major order of a grid of square cells of side `cell`.
+fn cell_order(model: &Model, kept: &[usize], cell: f64) -> Vec<usize> {
+    let (lo, _) = model.extent();
+    let key = |i: usize| {
+        let p = model.particles.body[i].pos - lo;
+        ((p.y / cell) as u64, (p.x / cell) as u64, i)
+    };
+    let mut order = kept.to_vec();
+    order.sort_by_key(|&i| key(i));
+    order
+}
