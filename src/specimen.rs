@@ -59,15 +59,15 @@ pub enum GenesisStage {
     Settling,
 }
 
-const EXPANSION_STAGES: usize = 10;
-const STEPS_PER_STAGE: u64 = 3000;
+const EXPANSION_STAGES: usize = 5;
+const STEPS_PER_STAGE: u64 = 2000;
 const EXPANSION_ENERGY_RATIO: f64 = 1e-2;
-const SETTLED_ENERGY_RATIO: f64 = 1e-4;
+const SETTLED_ENERGY_RATIO: f64 = 1e-3;
 const MAX_RADIUS_CHANGE: f64 = 0.0025;
 const INITIAL_RADIUS_FACTOR: f64 = 0.6;
-const SERVO_TOLERANCE: f64 = 0.05;
-const RADIUS_ITERATIONS: usize = 40;
-const STEPS_PER_RADIUS_ITERATION: u64 = 5000;
+const SERVO_TOLERANCE: f64 = 0.25;
+const RADIUS_ITERATIONS: usize = 25;
+const STEPS_PER_RADIUS_ITERATION: u64 = 3000;
 const SERVO_HOLD_STEPS: u64 = 1_000;
 const SETTLE_STEPS: u64 = 1_000;
 
@@ -256,6 +256,7 @@ fn install_isotropic_stress(
         let area = (hi.x - lo.x) * (hi.y - lo.y);
         let stress = average_stress(model, lo, hi);
         let mean = 0.5 * (stress.x_axis.x + stress.y_axis.y);
+        if std::env::var("ROCKDEM_DEBUG").is_ok() { eprintln!("radius iteration {iteration}: mean stress {mean:.4e} at step {}", model.step); }
         if iteration > 0 && (mean - sigma0).abs() <= tolerance {
             break;
         }

@@ -1,0 +1,97 @@
+//! The command line as a user meets it: bad input, a complete small run, determinism.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn rockdem() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_rockdem"))
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("rockdem-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// Every bad scene in tests/scenes/bad has its expected message beside it (`.expected`, one
+/// required fragment per line). The run must exit with status 2, say that, and leave no output
+/// folder.
+#[test]
+fn bad_scenes_fail_with_status_2_a_located_message_and_no_output() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/scenes/bad");
+    let work = scratch("bad");
+    let mut cases = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_none_or(|e| e != "ron") {
+            continue;
+        }
+        cases += 1;
+        let expected = std::fs::read_to_string(path.with_extension("expected")).unwrap();
+        let out = work.join(path.file_stem().unwrap());
+        let result = rockdem().arg("--quiet").arg("run").arg(&path).arg("--out").arg(&out).output().unwrap();
+        let stderr = String::from_utf8_lossy(&result.stderr);
+        assert_eq!(result.status.code(), Some(2), "{}: {stderr}", path.display());
+        for fragment in expected.lines().filter(|l| !l.trim().is_empty()) {
+            assert!(stderr.contains(fragment.trim()), "{}: expected `{fragment}` in: {stderr}", path.display());
+        }
+        assert!(!out.exists(), "{}: output folder left behind", path.display());
+    }
+    assert!(cases >= 8);
+}
+
+#[test]
+fn a_missing_scene_file_is_named_and_exits_2() {
+    let result = rockdem().args(["run", "no/such/scene.ron", "--out"]).arg(scratch("missing").join("o")).output().unwrap();
+    assert_eq!(result.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&result.stderr);
+    assert!(stderr.contains("cannot read scene file no/such/scene.ron"), "{stderr}");
+}
+
+fn small_scene() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/scenes/small_ucs.ron")
+}
+
+fn run_small(threads: usize, out: &Path) {
+    let result = rockdem()
+        .args(["--quiet", "--threads", &threads.to_string(), "run"])
+        .arg(small_scene())
+        .arg("--out")
+        .arg(out)
+        .output()
+        .unwrap();
+    assert!(result.status.success(), "{}", String::from_utf8_lossy(&result.stderr));
+}
+
+/// A small UCS run end to end writes every promised file with sane numbers, and the same scene
+/// and seed give byte-identical curve.csv and cracks.csv on one and on two threads.
+#[test]
+fn small_ucs_run_is_complete_and_identical_on_one_and_two_threads() {
+    let work = scratch("small");
+    let (one, two) = (work.join("t1"), work.join("t2"));
+    run_small(1, &one);
+    run_small(2, &two);
+    for f in ["summary.json", "curve.csv", "cracks.csv", "ae.csv", "curve.png", "cracks.png", "scene.ron"] {
+        assert!(one.join(f).exists(), "{f} missing");
+    }
+    assert!(!work.join("t1.partial").exists());
+    let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(one.join("summary.json")).unwrap()).unwrap();
+    for key in ["ucs_mpa", "young_gpa", "poisson", "cis_mpa", "cds_mpa", "cracks_tensile", "cracks_shear", "particles", "bonds", "steps", "wall_s", "particle_steps_per_s", "seed"] {
+        assert!(summary.get(key).is_some(), "summary.json lacks {key}");
+    }
+    let ucs = summary["ucs_mpa"].as_f64().unwrap();
+    let e = summary["young_gpa"].as_f64().unwrap();
+    // Table 1 parameters give ~100 MPa and ~11 GPa at 10,000 particles; a 380-particle specimen
+    // lands in the same family.
+    assert!((40.0..200.0).contains(&ucs), "UCS {ucs}");
+    assert!((6.0..20.0).contains(&e), "E {e}");
+    assert_eq!(summary["stop"], "PostPeak");
+    for f in ["curve.csv", "cracks.csv"] {
+        let a = std::fs::read(one.join(f)).unwrap();
+        let b = std::fs::read(two.join(f)).unwrap();
+        assert!(a == b, "{f} differs between 1 and 2 threads");
+    }
+    let header = std::fs::read_to_string(one.join("cracks.csv")).unwrap();
+    assert!(header.starts_with("step,x_m,y_m,kind,angle_deg,stress_mpa"));
+}
