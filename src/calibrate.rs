@@ -47,6 +47,9 @@ pub fn scaled(base: &Scene, a: f64, b: f64) -> Scene {
     s
 }
 
+/// Runs a scene and returns (UCS, E) in Pa.
+pub type Measure<'a, E> = dyn FnMut(&Scene) -> Result<(f64, f64), E> + 'a;
+
 /// Runs the calibration; `measure` runs a scene and returns (UCS, E) in Pa, `log` sees each
 /// iteration as it ends. Returns the calibrated scene, whether it converged, and the iterations.
 pub fn calibrate<E>(
@@ -54,7 +57,7 @@ pub fn calibrate<E>(
     targets: Targets,
     tolerance: f64,
     max_iterations: usize,
-    measure: &mut dyn FnMut(&Scene) -> Result<(f64, f64), E>,
+    measure: &mut Measure<'_, E>,
     log: &mut dyn FnMut(&Iteration),
 ) -> Result<(Scene, bool, Vec<Iteration>), E> {
     let (mut a, mut b) = (1.0f64, 1.0f64);

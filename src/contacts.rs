@@ -206,8 +206,15 @@ mod tests {
     #[test]
     fn normal_force_is_stiffness_times_overlap_and_pushes_apart() {
         let mut c = Contact::new(0, 1);
-        let (f, crack) =
-            linear_contact_bond(&law(), &body(0.0, 0.0), 1.0, &body(1.9, 0.0), 1.0, &mut c, 1e-6);
+        let (f, crack) = linear_contact_bond(
+            &law(),
+            &body(0.0, 0.0),
+            1.0,
+            &body(1.9, 0.0),
+            1.0,
+            &mut c,
+            1e-6,
+        );
         assert!(crack.is_none());
         assert!((f.on_j.x - 1.0e9 * 0.1).abs() < 1e-3);
         assert_eq!(f.on_j.y, 0.0);
@@ -217,8 +224,15 @@ mod tests {
     fn an_unbonded_gap_carries_nothing() {
         let mut c = Contact::new(0, 1);
         c.shear_force = 5.0;
-        let (f, _) =
-            linear_contact_bond(&law(), &body(0.0, 0.0), 1.0, &body(2.1, 0.0), 1.0, &mut c, 1e-6);
+        let (f, _) = linear_contact_bond(
+            &law(),
+            &body(0.0, 0.0),
+            1.0,
+            &body(2.1, 0.0),
+            1.0,
+            &mut c,
+            1e-6,
+        );
         assert_eq!(f, ContactForce::default());
         assert_eq!(c.shear_force, 0.0);
     }

@@ -138,7 +138,7 @@ pub fn run_ucs(
         }
         let h = model.walls[top].point.y - model.walls[bottom].point.y;
         let strain_axial = (h0 - h) / h0;
-        if (model.step - start_step) % loading.record_every_steps == 0 {
+        if (model.step - start_step).is_multiple_of(loading.record_every_steps) {
             let w = mean_x(model, &specimen.right_gauge) - mean_x(model, &specimen.left_gauge);
             let row = CurveRow {
                 step: model.step - start_step,

@@ -95,7 +95,10 @@ enum InputError {
 fn main() {
     let cli = Cli::parse();
     if let Some(n) = cli.threads {
-        if let Err(e) = rayon::ThreadPoolBuilder::new().num_threads(n).build_global() {
+        if let Err(e) = rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global()
+        {
             eprintln!("error: cannot start {n} threads: {e}");
             std::process::exit(1);
         }
@@ -115,7 +118,11 @@ fn main() {
         }),
     };
     if let Err(e) = result {
-        let code = if e.downcast_ref::<InputError>().is_some() { 2 } else { 1 };
+        let code = if e.downcast_ref::<InputError>().is_some() {
+            2
+        } else {
+            1
+        };
         eprintln!("error: {e:#}");
         std::process::exit(code);
     }
@@ -164,7 +171,9 @@ impl JobObserver for Bar {
         if let Some(b) = &self.bar {
             b.set_message(match stage {
                 GenesisStage::Expanding { stage, of } => format!("genesis: expanding {stage}/{of}"),
-                GenesisStage::Servo { step } => format!("genesis: installing isotropic stress (step {step})"),
+                GenesisStage::Servo { step } => {
+                    format!("genesis: installing isotropic stress (step {step})")
+                }
                 GenesisStage::Settling => "genesis: bonding and settling".into(),
             });
         }
@@ -192,11 +201,23 @@ fn write_run(dir: &Path, scene: &Scene, out: &job::JobOutcome, wall_s: f64) -> R
     output::write_curve(&staging.path("curve.csv"), &out.record.curve)?;
     output::write_cracks(&staging.path("cracks.csv"), &out.record.cracks)?;
     output::write_ae(&staging.path("ae.csv"), out)?;
-    let title = format!("{} — UCS {:.1} MPa, E {:.2} GPa", scene.name, out.results.ucs / MPA, out.results.young_tangent / 1e9);
+    let title = format!(
+        "{} — UCS {:.1} MPa, E {:.2} GPa",
+        scene.name,
+        out.results.ucs / MPA,
+        out.results.young_tangent / 1e9
+    );
     rockdem::plot::curve_png(&staging.path("curve.png"), &title, out)?;
-    rockdem::plot::cracks_png(&staging.path("cracks.png"), &format!("{} — cracks at the end", scene.name), out)?;
+    rockdem::plot::cracks_png(
+        &staging.path("cracks.png"),
+        &format!("{} — cracks at the end", scene.name),
+        out,
+    )?;
     std::fs::write(staging.path("scene.ron"), scene.to_ron_string())?;
-    output::write_json(&staging.path("summary.json"), &output::summary(scene, out, wall_s))?;
+    output::write_json(
+        &staging.path("summary.json"),
+        &output::summary(scene, out, wall_s),
+    )?;
     staging.commit()
 }
 
@@ -240,7 +261,10 @@ fn parse_targets(text: &str) -> Result<Targets, InputError> {
         let (k, v) = part
             .split_once('=')
             .ok_or_else(|| InputError::Target(text.into()))?;
-        let v: f64 = v.trim().parse().map_err(|_| InputError::Target(text.into()))?;
+        let v: f64 = v
+            .trim()
+            .parse()
+            .map_err(|_| InputError::Target(text.into()))?;
         if !(v.is_finite() && v > 0.0) {
             return Err(InputError::Target(text.into()));
         }
@@ -288,8 +312,14 @@ fn cmd_calibrate(
             100.0 * it.young_error
         );
     };
-    let (mut calibrated, converged, history) =
-        calibrate(&base, targets, tolerance, max_iterations, &mut measure, &mut log)?;
+    let (mut calibrated, converged, history) = calibrate(
+        &base,
+        targets,
+        tolerance,
+        max_iterations,
+        &mut measure,
+        &mut log,
+    )?;
     calibrated.name = format!("{} (calibrated)", base.name);
     let staging = Staging::new(dir)?;
     let mut w = csv::Writer::from_path(staging.path("calibration.csv"))?;
@@ -305,7 +335,10 @@ fn cmd_calibrate(
         if converged { "converged" } else { "NOT converged: best iteration kept" },
         path.display()
     );
-    std::fs::write(staging.path("calibrated.ron"), header + &calibrated.to_ron_string())?;
+    std::fs::write(
+        staging.path("calibrated.ron"),
+        header + &calibrated.to_ron_string(),
+    )?;
     let written = staging.commit()?;
     // The final run's own outputs, beside the calibration. A converged calibration's last
     // iteration ran exactly the calibrated scene (the run is deterministic); otherwise the best
@@ -314,11 +347,20 @@ fn cmd_calibrate(
         Some(out) if converged => out,
         _ => job::run(&calibrated, &mut Bar::new(quiet, "best iteration"))?,
     };
-    write_run(&written.join("run"), &calibrated, &final_run, t0.elapsed().as_secs_f64())
-        .context("writing the calibrated run")?;
+    write_run(
+        &written.join("run"),
+        &calibrated,
+        &final_run,
+        t0.elapsed().as_secs_f64(),
+    )
+    .context("writing the calibrated run")?;
     println!(
         "{} after {} iterations: {}\ncalibrated scene in {}",
-        if converged { "converged" } else { "did not converge" },
+        if converged {
+            "converged"
+        } else {
+            "did not converge"
+        },
         history.len(),
         history
             .last()
@@ -327,7 +369,10 @@ fn cmd_calibrate(
         written.join("calibrated.ron").display()
     );
     if !converged {
-        anyhow::bail!("calibration did not reach {:.1} % in {max_iterations} iterations", 100.0 * tolerance);
+        anyhow::bail!(
+            "calibration did not reach {:.1} % in {max_iterations} iterations",
+            100.0 * tolerance
+        );
     }
     Ok(())
 }

@@ -170,7 +170,8 @@ pub fn analyse(record: &TestRecord) -> CompressionResults {
     let mut platen_imbalance_max: f64 = 0.0;
     let mut energy_ratio_max: f64 = 0.0;
     for r in checked {
-        platen_imbalance_max = platen_imbalance_max.max((r.stress_top - r.stress_bottom).abs() / r.stress);
+        platen_imbalance_max =
+            platen_imbalance_max.max((r.stress_top - r.stress_bottom).abs() / r.stress);
         if r.strain_energy > 0.0 {
             energy_ratio_max = energy_ratio_max.max(r.kinetic_energy / r.strain_energy);
         }
@@ -250,7 +251,8 @@ pub fn average_stress(model: &Model, lo: DVec2, hi: DVec2) -> DMat2 {
             let d = w.distance(p.body[i].pos);
             if inside(i) && d < p.radius[i] {
                 let fn_ = w.law.kn * (p.radius[i] - d);
-                let force = w.normal * fn_ + crate::particles::perp(w.normal) * model.wall_shear[i][slot];
+                let force =
+                    w.normal * fn_ + crate::particles::perp(w.normal) * model.wall_shear[i][slot];
                 add(-w.normal * d, force);
             }
         }

@@ -30,7 +30,8 @@ impl Staging {
             std::fs::remove_dir_all(&dir)
                 .with_context(|| format!("cannot clear {}", dir.display()))?;
         }
-        std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
+        std::fs::create_dir_all(&dir)
+            .with_context(|| format!("cannot create {}", dir.display()))?;
         Ok(Self {
             dir,
             target: target.to_path_buf(),
@@ -140,7 +141,8 @@ pub fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<()> {
 /// `curve.csv`: step, time_s, strain_axial, strain_lateral, stress_mpa, cracks_tensile,
 /// cracks_shear, then the platen stresses and energies behind the quasi-static checks.
 pub fn write_curve(path: &Path, curve: &[CurveRow]) -> Result<()> {
-    let mut w = csv::Writer::from_path(path).with_context(|| format!("cannot write {}", path.display()))?;
+    let mut w =
+        csv::Writer::from_path(path).with_context(|| format!("cannot write {}", path.display()))?;
     w.write_record([
         "step",
         "time_s",
@@ -175,7 +177,8 @@ pub fn write_curve(path: &Path, curve: &[CurveRow]) -> Result<()> {
 
 /// `cracks.csv`: step, x_m, y_m, kind, angle_deg, stress_mpa.
 pub fn write_cracks(path: &Path, cracks: &[Crack]) -> Result<()> {
-    let mut w = csv::Writer::from_path(path).with_context(|| format!("cannot write {}", path.display()))?;
+    let mut w =
+        csv::Writer::from_path(path).with_context(|| format!("cannot write {}", path.display()))?;
     w.write_record(["step", "x_m", "y_m", "kind", "angle_deg", "stress_mpa"])?;
     for c in cracks {
         w.write_record([
@@ -193,7 +196,8 @@ pub fn write_cracks(path: &Path, cracks: &[Crack]) -> Result<()> {
 
 /// `ae.csv`: AE events per step window with the stress at the window's end.
 pub fn write_ae(path: &Path, out: &JobOutcome) -> Result<()> {
-    let mut w = csv::Writer::from_path(path).with_context(|| format!("cannot write {}", path.display()))?;
+    let mut w =
+        csv::Writer::from_path(path).with_context(|| format!("cannot write {}", path.display()))?;
     w.write_record(["step_start", "step_end", "events", "stress_mpa", "pre_peak"])?;
     for a in &out.results.ae_windows {
         w.write_record([

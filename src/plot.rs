@@ -41,7 +41,9 @@ pub fn curve_png(path: &Path, title: &str, out: &JobOutcome) -> Result<()> {
     let windows = &r.ae_windows;
     let max_events = windows.iter().map(|w| w.events).max().unwrap_or(1).max(1) as f64;
     let strain_of_step = |step: u64| {
-        let k = curve.partition_point(|c| c.step < step).min(curve.len() - 1);
+        let k = curve
+            .partition_point(|c| c.step < step)
+            .min(curve.len() - 1);
         curve[k].strain_axial * 100.0
     };
     let mut chart = ChartBuilder::on(&root)
@@ -75,11 +77,19 @@ pub fn curve_png(path: &Path, title: &str, out: &JobOutcome) -> Result<()> {
             Rectangle::new([(x0, 0.0), (x1, w.events as f64)], bar.filled())
         }))
         .map_err(err)?
-        .label(format!("AE events per {} steps", windows.first().map(|w| w.step_end - w.step_start).unwrap_or(0)))
+        .label(format!(
+            "AE events per {} steps",
+            windows
+                .first()
+                .map(|w| w.step_end - w.step_start)
+                .unwrap_or(0)
+        ))
         .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 16, y + 6)], bar.filled()));
     chart
         .draw_series(LineSeries::new(
-            curve.iter().map(|c| (c.strain_axial * 100.0, c.stress / MPA)),
+            curve
+                .iter()
+                .map(|c| (c.strain_axial * 100.0, c.stress / MPA)),
             BLACK.stroke_width(2),
         ))
         .map_err(err)?
@@ -87,12 +97,16 @@ pub fn curve_png(path: &Path, title: &str, out: &JobOutcome) -> Result<()> {
         .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLACK.stroke_width(2)));
     chart
         .draw_series(LineSeries::new(
-            curve.iter().map(|c| (c.strain_lateral * 100.0, c.stress / MPA)),
+            curve
+                .iter()
+                .map(|c| (c.strain_lateral * 100.0, c.stress / MPA)),
             RGBColor(0, 130, 70).stroke_width(2),
         ))
         .map_err(err)?
         .label("lateral strain")
-        .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], RGBColor(0, 130, 70).stroke_width(2)));
+        .legend(|(x, y)| {
+            PathElement::new([(x, y), (x + 20, y)], RGBColor(0, 130, 70).stroke_width(2))
+        });
     let mut marks = vec![(r.ucs / MPA, "UCS".to_string(), RED)];
     if let Some(cis) = r.cis {
         marks.push((cis / MPA, "CIS".into(), RGBColor(230, 140, 0)));
@@ -153,14 +167,23 @@ pub fn cracks_png(path: &Path, title: &str, out: &JobOutcome) -> Result<()> {
     let r_mean = p.radius.iter().sum::<f64>() / p.len().max(1) as f64;
     for (kind, color) in [(CrackKind::Tensile, TENSILE), (CrackKind::Shear, SHEAR)] {
         chart
-            .draw_series(out.record.cracks.iter().filter(|c| c.kind == kind).map(|c| {
-                let a = c.angle_deg.to_radians();
-                let d = glam::DVec2::new(a.cos(), a.sin()) * r_mean;
-                PathElement::new(
-                    [(c.pos.x - d.x, c.pos.y - d.y), (c.pos.x + d.x, c.pos.y + d.y)],
-                    color.stroke_width(2),
-                )
-            }))
+            .draw_series(
+                out.record
+                    .cracks
+                    .iter()
+                    .filter(|c| c.kind == kind)
+                    .map(|c| {
+                        let a = c.angle_deg.to_radians();
+                        let d = glam::DVec2::new(a.cos(), a.sin()) * r_mean;
+                        PathElement::new(
+                            [
+                                (c.pos.x - d.x, c.pos.y - d.y),
+                                (c.pos.x + d.x, c.pos.y + d.y),
+                            ],
+                            color.stroke_width(2),
+                        )
+                    }),
+            )
             .map_err(err)?
             .label(format!(
                 "{} cracks: {}",

@@ -359,11 +359,8 @@ impl Scene {
             // The stiffest possible situation for the lightest particle: the particle stiffness
             // itself (a rigid neighbour). A fixed step above this bound is unstable for certain;
             // the run re-checks it against the actual contacts once the specimen exists.
-            let m_min = m.density_kg_m3
-                * std::f64::consts::PI
-                * s.r_min_m
-                * s.r_min_m
-                * s.thickness_m;
+            let m_min =
+                m.density_kg_m3 * std::f64::consts::PI * s.r_min_m * s.r_min_m * s.thickness_m;
             let bound = (m_min / m.particle_kn_n_per_m.max(m.particle_ks())).sqrt();
             if dt > bound {
                 return bad(
@@ -385,9 +382,16 @@ impl Scene {
         }
         positive("loading.max_axial_strain", l.max_axial_strain)?;
         if l.record_every_steps == 0 {
-            return bad("loading.record_every_steps", "0".into(), "must be at least 1");
+            return bad(
+                "loading.record_every_steps",
+                "0".into(),
+                "must be at least 1",
+            );
         }
-        positive("loading.platen_balance_tolerance", l.platen_balance_tolerance)?;
+        positive(
+            "loading.platen_balance_tolerance",
+            l.platen_balance_tolerance,
+        )?;
         positive("loading.energy_ratio_tolerance", l.energy_ratio_tolerance)?;
         Ok(())
     }

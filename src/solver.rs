@@ -179,8 +179,9 @@ impl Solver {
                 let mut broken = 0;
                 for ((c, f), k) in contacts.iter_mut().zip(forces).zip(cracked) {
                     let (i, j) = (c.i as usize, c.j as usize);
-                    let (force, crack) =
-                        linear_contact_bond(&law, &bodies[i], radius[i], &bodies[j], radius[j], c, dt);
+                    let (force, crack) = linear_contact_bond(
+                        &law, &bodies[i], radius[i], &bodies[j], radius[j], c, dt,
+                    );
                     *f = force;
                     *k = crack;
                     broken += crack.is_some() as usize;
@@ -299,7 +300,8 @@ impl Solver {
         self.cracked.clear();
         self.cracked.resize(m, None);
         self.ref_pos.clear();
-        self.ref_pos.extend(model.particles.body.iter().map(|b| b.pos));
+        self.ref_pos
+            .extend(model.particles.body.iter().map(|b| b.pos));
         self.critical_dt = critical_timestep(model);
         model.dt = match self.time_step {
             TimeStep::Auto { safety } => safety * self.critical_dt,
@@ -345,11 +347,7 @@ fn signum0(v: f64) -> f64 {
 }
 
 /// All pairs (i < j) whose surfaces are closer than `skin`, sorted by (i, j).
-pub fn find_pairs(
-    bodies: &[crate::particles::Body],
-    radius: &[f64],
-    skin: f64,
-) -> Vec<(u32, u32)> {
+pub fn find_pairs(bodies: &[crate::particles::Body], radius: &[f64], skin: f64) -> Vec<(u32, u32)> {
     let n = bodies.len();
     if n == 0 {
         return Vec::new();
@@ -482,7 +480,9 @@ pub fn critical_timestep(model: &Model) -> f64 {
     for i in 0..n {
         let kt = k_tran[i].max(k_one);
         let kr = k_rot[i].max(law.ks * p.radius[i] * p.radius[i]);
-        dt = dt.min((p.mass[i] / kt).sqrt()).min((p.inertia[i] / kr).sqrt());
+        dt = dt
+            .min((p.mass[i] / kt).sqrt())
+            .min((p.inertia[i] / kr).sqrt());
     }
     dt
 }

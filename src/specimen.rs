@@ -118,7 +118,8 @@ pub fn build(scene: &Scene, progress: &mut dyn FnMut(GenesisStage)) -> (Specimen
     }
     let final_radius: Vec<f64> = radii.iter().map(|r| r * scale).collect();
 
-    let grain_law = LinearLaw::between_equal_particles(mat.particle_kn_n_per_m, mat.particle_ks(), 0.0);
+    let grain_law =
+        LinearLaw::between_equal_particles(mat.particle_kn_n_per_m, mat.particle_ks(), 0.0);
     let wall_law = LinearLaw {
         kn: series(mat.particle_kn_n_per_m, mat.wall_kn()),
         ks: series(mat.particle_ks(), mat.wall_ks()),
@@ -144,7 +145,12 @@ pub fn build(scene: &Scene, progress: &mut dyn FnMut(GenesisStage)) -> (Specimen
             model.particles.set_radius(i, r * f);
         }
         solver.invalidate();
-        settle(&mut model, &mut solver, EXPANSION_ENERGY_RATIO, STEPS_PER_STAGE);
+        settle(
+            &mut model,
+            &mut solver,
+            EXPANSION_ENERGY_RATIO,
+            STEPS_PER_STAGE,
+        );
     }
 
     let sigma0 = spec.isotropic_stress_mpa * MPA;
@@ -152,7 +158,10 @@ pub fn build(scene: &Scene, progress: &mut dyn FnMut(GenesisStage)) -> (Specimen
 
     // Floaters out, particles renumbered in cell order.
     let coordination = model.coordination();
-    let keep: Vec<bool> = coordination.iter().map(|&c| c >= spec.min_contacts).collect();
+    let keep: Vec<bool> = coordination
+        .iter()
+        .map(|&c| c >= spec.min_contacts)
+        .collect();
     let floaters_removed = keep.iter().filter(|k| !**k).count();
     let kept: Vec<usize> = (0..keep.len()).filter(|&i| keep[i]).collect();
     let order = cell_order(&model, &kept, 2.0 * r_max);
@@ -163,8 +172,10 @@ pub fn build(scene: &Scene, progress: &mut dyn FnMut(GenesisStage)) -> (Specimen
     solver.prepare(&mut model);
 
     // Bonds, then the material's friction.
-    let normal = StrengthDistribution::new(mat.bond_normal_mean_mpa * MPA, mat.bond_normal_sd_mpa * MPA);
-    let shear = StrengthDistribution::new(mat.bond_shear_mean_mpa * MPA, mat.bond_shear_sd_mpa * MPA);
+    let normal =
+        StrengthDistribution::new(mat.bond_normal_mean_mpa * MPA, mat.bond_normal_sd_mpa * MPA);
+    let shear =
+        StrengthDistribution::new(mat.bond_shear_mean_mpa * MPA, mat.bond_shear_sd_mpa * MPA);
     let thickness = spec.thickness_m;
     let radius = model.particles.radius.clone();
     let bonds = model.bond_touching_pairs(|i, j| {
@@ -178,8 +189,14 @@ pub fn build(scene: &Scene, progress: &mut dyn FnMut(GenesisStage)) -> (Specimen
 
     let left = model.wall(WallRole::Left).map(|w| w.point.x).unwrap_or(0.0);
     let right = model.wall(WallRole::Right).map(|w| w.point.x).unwrap_or(w);
-    let bottom = model.wall(WallRole::BottomPlaten).map(|w| w.point.y).unwrap_or(0.0);
-    let top = model.wall(WallRole::TopPlaten).map(|w| w.point.y).unwrap_or(h);
+    let bottom = model
+        .wall(WallRole::BottomPlaten)
+        .map(|w| w.point.y)
+        .unwrap_or(0.0);
+    let top = model
+        .wall(WallRole::TopPlaten)
+        .map(|w| w.point.y)
+        .unwrap_or(h);
     let width = right - left;
     let height = top - bottom;
     let porosity = 1.0 - model.particles.solid_area() / (width * height);
@@ -251,12 +268,16 @@ fn install_isotropic_stress(
     let mut factor = 1.0;
     for iteration in 0..RADIUS_ITERATIONS {
         progress(GenesisStage::Servo { step: model.step });
-        settle(model, solver, SETTLED_ENERGY_RATIO, STEPS_PER_RADIUS_ITERATION);
+        settle(
+            model,
+            solver,
+            SETTLED_ENERGY_RATIO,
+            STEPS_PER_RADIUS_ITERATION,
+        );
         let (lo, hi) = box_of(model);
         let area = (hi.x - lo.x) * (hi.y - lo.y);
         let stress = average_stress(model, lo, hi);
         let mean = 0.5 * (stress.x_axis.x + stress.y_axis.y);
-        if std::env::var("ROCKDEM_DEBUG").is_ok() { eprintln!("radius iteration {iteration}: mean stress {mean:.4e} at step {}", model.step); }
         if iteration > 0 && (mean - sigma0).abs() <= tolerance {
             break;
         }

@@ -30,23 +30,50 @@ fn bad_scenes_fail_with_status_2_a_located_message_and_no_output() {
         cases += 1;
         let expected = std::fs::read_to_string(path.with_extension("expected")).unwrap();
         let out = work.join(path.file_stem().unwrap());
-        let result = rockdem().arg("--quiet").arg("run").arg(&path).arg("--out").arg(&out).output().unwrap();
+        let result = rockdem()
+            .arg("--quiet")
+            .arg("run")
+            .arg(&path)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
         let stderr = String::from_utf8_lossy(&result.stderr);
-        assert_eq!(result.status.code(), Some(2), "{}: {stderr}", path.display());
+        assert_eq!(
+            result.status.code(),
+            Some(2),
+            "{}: {stderr}",
+            path.display()
+        );
         for fragment in expected.lines().filter(|l| !l.trim().is_empty()) {
-            assert!(stderr.contains(fragment.trim()), "{}: expected `{fragment}` in: {stderr}", path.display());
+            assert!(
+                stderr.contains(fragment.trim()),
+                "{}: expected `{fragment}` in: {stderr}",
+                path.display()
+            );
         }
-        assert!(!out.exists(), "{}: output folder left behind", path.display());
+        assert!(
+            !out.exists(),
+            "{}: output folder left behind",
+            path.display()
+        );
     }
     assert!(cases >= 8);
 }
 
 #[test]
 fn a_missing_scene_file_is_named_and_exits_2() {
-    let result = rockdem().args(["run", "no/such/scene.ron", "--out"]).arg(scratch("missing").join("o")).output().unwrap();
+    let result = rockdem()
+        .args(["run", "no/such/scene.ron", "--out"])
+        .arg(scratch("missing").join("o"))
+        .output()
+        .unwrap();
     assert_eq!(result.status.code(), Some(2));
     let stderr = String::from_utf8_lossy(&result.stderr);
-    assert!(stderr.contains("cannot read scene file no/such/scene.ron"), "{stderr}");
+    assert!(
+        stderr.contains("cannot read scene file no/such/scene.ron"),
+        "{stderr}"
+    );
 }
 
 fn small_scene() -> PathBuf {
@@ -61,7 +88,11 @@ fn run_small(threads: usize, out: &Path) {
         .arg(out)
         .output()
         .unwrap();
-    assert!(result.status.success(), "{}", String::from_utf8_lossy(&result.stderr));
+    assert!(
+        result.status.success(),
+        "{}",
+        String::from_utf8_lossy(&result.stderr)
+    );
 }
 
 /// A small UCS run end to end writes every promised file with sane numbers, and the same scene
@@ -72,12 +103,35 @@ fn small_ucs_run_is_complete_and_identical_on_one_and_two_threads() {
     let (one, two) = (work.join("t1"), work.join("t2"));
     run_small(1, &one);
     run_small(2, &two);
-    for f in ["summary.json", "curve.csv", "cracks.csv", "ae.csv", "curve.png", "cracks.png", "scene.ron"] {
+    for f in [
+        "summary.json",
+        "curve.csv",
+        "cracks.csv",
+        "ae.csv",
+        "curve.png",
+        "cracks.png",
+        "scene.ron",
+    ] {
         assert!(one.join(f).exists(), "{f} missing");
     }
     assert!(!work.join("t1.partial").exists());
-    let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(one.join("summary.json")).unwrap()).unwrap();
-    for key in ["ucs_mpa", "young_gpa", "poisson", "cis_mpa", "cds_mpa", "cracks_tensile", "cracks_shear", "particles", "bonds", "steps", "wall_s", "particle_steps_per_s", "seed"] {
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(one.join("summary.json")).unwrap()).unwrap();
+    for key in [
+        "ucs_mpa",
+        "young_gpa",
+        "poisson",
+        "cis_mpa",
+        "cds_mpa",
+        "cracks_tensile",
+        "cracks_shear",
+        "particles",
+        "bonds",
+        "steps",
+        "wall_s",
+        "particle_steps_per_s",
+        "seed",
+    ] {
         assert!(summary.get(key).is_some(), "summary.json lacks {key}");
     }
     let ucs = summary["ucs_mpa"].as_f64().unwrap();

@@ -23,7 +23,11 @@ fn pair(gap: f64, density: f64, law: LinearLaw) -> Model {
 /// conserve the energy of a linear spring to O(Δt²) ≈ 1e-6, far inside 0.1 %.
 #[test]
 fn two_disk_impact_lasts_pi_root_m_over_k_and_conserves_energy() {
-    let law = LinearLaw { kn: KN, ks: KN, friction: 0.0 };
+    let law = LinearLaw {
+        kn: KN,
+        ks: KN,
+        friction: 0.0,
+    };
     let mut m = pair(1e-4, 2700.0, law);
     let mass = m.particles.mass[0];
     let reduced = mass / 2.0;
@@ -45,7 +49,10 @@ fn two_disk_impact_lasts_pi_root_m_over_k_and_conserves_energy() {
         }
     }
     let measured = in_contact as f64 * dt;
-    assert!((measured / duration - 1.0).abs() < 0.01, "contact lasted {measured:e} s, theory {duration:e} s");
+    assert!(
+        (measured / duration - 1.0).abs() < 0.01,
+        "contact lasted {measured:e} s, theory {duration:e} s"
+    );
     let e1 = m.particles.kinetic_energy();
     assert!((e1 / e0 - 1.0).abs() < 1e-3, "energy {e0} -> {e1}");
     assert!(m.particles.body[0].vel.x < 0.0 && m.particles.body[1].vel.x > 0.0);
@@ -79,26 +86,47 @@ fn pull_until_break(mut m: Model, v_rel: DVec2, steps: usize) -> ((f64, f64), Op
 /// force before the break is within 0.01 % of it; 1 % is the tolerance.
 #[test]
 fn a_bonded_pair_pulled_apart_breaks_at_its_tensile_strength() {
-    let law = LinearLaw { kn: KN, ks: KN, friction: 0.5 };
+    let law = LinearLaw {
+        kn: KN,
+        ks: KN,
+        friction: 0.5,
+    };
     let mut m = pair(0.0, 1e15, law);
     Solver::new(0.005, TimeStep::Fixed(1e-6)).prepare(&mut m);
-    m.bond_touching_pairs(|_, _| ContactBond { normal_strength_n: 1000.0, shear_strength_n: 1e9 });
+    m.bond_touching_pairs(|_, _| ContactBond {
+        normal_strength_n: 1000.0,
+        shear_strength_n: 1e9,
+    });
     let ((fn_, _), kind) = pull_until_break(m, DVec2::new(1e-3, 0.0), 100_000);
     assert_eq!(kind, Some(CrackKind::Tensile));
-    assert!((-fn_ / 1000.0 - 1.0).abs() < 0.01, "broke at tension {}", -fn_);
+    assert!(
+        (-fn_ / 1000.0 - 1.0).abs() < 0.01,
+        "broke at tension {}",
+        -fn_
+    );
 }
 
 /// A bonded pair sheared breaks in shear when |Fs| reaches the shear strength, and then carries
 /// at most μ·Fn as a frictional contact.
 #[test]
 fn a_bonded_pair_sheared_breaks_at_its_shear_strength_then_slides_at_mu() {
-    let law = LinearLaw { kn: KN, ks: KN, friction: 0.5 };
+    let law = LinearLaw {
+        kn: KN,
+        ks: KN,
+        friction: 0.5,
+    };
     let mut m = pair(-1e-5, 1e15, law); // overlap 1e-5 m: Fn = 1000 N
     Solver::new(0.005, TimeStep::Fixed(1e-6)).prepare(&mut m);
-    m.bond_touching_pairs(|_, _| ContactBond { normal_strength_n: 1e9, shear_strength_n: 2000.0 });
+    m.bond_touching_pairs(|_, _| ContactBond {
+        normal_strength_n: 1e9,
+        shear_strength_n: 2000.0,
+    });
     let ((_, fs), kind) = pull_until_break(m.clone(), DVec2::new(0.0, 1e-3), 100_000);
     assert_eq!(kind, Some(CrackKind::Shear));
-    assert!((fs.abs() / 2000.0 - 1.0).abs() < 0.01, "broke at shear {fs}");
+    assert!(
+        (fs.abs() / 2000.0 - 1.0).abs() < 0.01,
+        "broke at shear {fs}"
+    );
 
     // After the break the same motion slides at the friction limit.
     let dt = 1e-6;
@@ -112,7 +140,11 @@ fn a_bonded_pair_sheared_breaks_at_its_shear_strength_then_slides_at_mu() {
     let (_, fn_, fs) = m.contact_forces(0).unwrap();
     // The force was set to μ·Fn of the overlap at the start of the last step; the disks have
     // moved by v·Δt = 1e-9 m since, which changes Fn by a relative 1e-6 at most.
-    assert!((fs.abs() / (0.5 * fn_) - 1.0).abs() < 1e-5, "sliding Fs {fs}, μFn {}", 0.5 * fn_);
+    assert!(
+        (fs.abs() / (0.5 * fn_) - 1.0).abs() < 1e-5,
+        "sliding Fs {fs}, μFn {}",
+        0.5 * fn_
+    );
 }
 
 /// A disk pressed on a platen that moves under it: it sticks while ks·δ < μ·Fn, then slides with
@@ -120,7 +152,11 @@ fn a_bonded_pair_sheared_breaks_at_its_shear_strength_then_slides_at_mu() {
 #[test]
 fn a_disk_on_a_platen_sticks_below_and_slides_at_mu() {
     let mu = 0.3;
-    let law = LinearLaw { kn: KN, ks: KN, friction: mu };
+    let law = LinearLaw {
+        kn: KN,
+        ks: KN,
+        friction: mu,
+    };
     let mut p = Particles::new(1.0, 1e15);
     p.push(DVec2::new(0.0, 0.01 - 1e-5), 0.01); // overlap 1e-5: Fn = 1000 N
     let mut m = Model::new(p, law, 0.0);
@@ -138,9 +174,15 @@ fn a_disk_on_a_platen_sticks_below_and_slides_at_mu() {
     }
     // Stick: after k steps the wall has slid k·v·Δt, so |Fs| = ks·k·v·Δt until μ·Fn = 300 N.
     let stick = history[999].abs();
-    assert!((stick - KN * 1000.0 * 1e-3 * dt).abs() < 1e-6, "stick force {stick}");
+    assert!(
+        (stick - KN * 1000.0 * 1e-3 * dt).abs() < 1e-6,
+        "stick force {stick}"
+    );
     let slide = history.last().unwrap().abs();
-    assert!((slide / (mu * 1000.0) - 1.0).abs() < 1e-9, "slide force {slide}");
+    assert!(
+        (slide / (mu * 1000.0) - 1.0).abs() < 1e-9,
+        "slide force {slide}"
+    );
     // The particle is dragged along with the wall (+x): the platen's tangent is −x, so Fs < 0.
     assert!(m.wall_shear[0][0] < 0.0);
 }

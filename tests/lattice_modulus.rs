@@ -39,12 +39,28 @@ fn lattice(kn: f64, ks: f64) -> (Model, Vec<usize>, Vec<usize>) {
             }
         }
     }
-    let law = LinearLaw { kn, ks, friction: 0.5 };
+    let law = LinearLaw {
+        kn,
+        ks,
+        friction: 0.5,
+    };
     let mut m = Model::new(p, law, 0.7);
     let top = (ROWS - 1) as f64 * 3f64.sqrt() * R * s + R;
-    let wall_law = LinearLaw { kn, ks, friction: 0.0 };
-    m.walls.push(Wall::new(WallRole::BottomPlaten, DVec2::new(0.0, -R), wall_law));
-    m.walls.push(Wall::new(WallRole::TopPlaten, DVec2::new(0.0, top), wall_law));
+    let wall_law = LinearLaw {
+        kn,
+        ks,
+        friction: 0.0,
+    };
+    m.walls.push(Wall::new(
+        WallRole::BottomPlaten,
+        DVec2::new(0.0, -R),
+        wall_law,
+    ));
+    m.walls.push(Wall::new(
+        WallRole::TopPlaten,
+        DVec2::new(0.0, top),
+        wall_law,
+    ));
     (m, low, high)
 }
 
@@ -57,7 +73,10 @@ fn compress(kn: f64, ks: f64) -> (f64, f64, f64) {
     let (mut m, low, high) = lattice(kn, ks);
     let mut solver = Solver::new(0.2 * R, TimeStep::Auto { safety: 0.8 });
     solver.prepare(&mut m);
-    let bonds = m.bond_touching_pairs(|_, _| ContactBond { normal_strength_n: 1e12, shear_strength_n: 1e12 });
+    let bonds = m.bond_touching_pairs(|_, _| ContactBond {
+        normal_strength_n: 1e12,
+        shear_strength_n: 1e12,
+    });
     assert!(bonds > 3 * COLUMNS * ROWS - 200, "only {bonds} bonds");
     let gauge0 = mean_y(&m, &high) - mean_y(&m, &low);
     let width = COLUMNS as f64 * 2.0 * R;
@@ -92,7 +111,10 @@ fn hexagonal_lattice_modulus_matches_the_lattice_formula() {
     for (kn, ks) in [(1.4e10, 1.4e10), (1.4e10, 0.56e10)] {
         let (e, _, _) = compress(kn, ks);
         let expected = theory(kn, ks);
-        assert!((e / expected - 1.0).abs() < 0.02, "kn {kn:e} ks {ks:e}: E {e:e}, lattice formula {expected:e}");
+        assert!(
+            (e / expected - 1.0).abs() < 0.02,
+            "kn {kn:e} ks {ks:e}: E {e:e}, lattice formula {expected:e}"
+        );
     }
 }
 
@@ -101,5 +123,8 @@ fn hexagonal_lattice_modulus_matches_the_lattice_formula() {
 #[test]
 fn platen_stress_equals_the_average_stress_tensor_in_a_lattice() {
     let (_, platen, tensor) = compress(1.4e10, 1.4e10);
-    assert!((tensor / platen - 1.0).abs() < 0.03, "platen {platen:e} Pa, tensor {tensor:e} Pa");
+    assert!(
+        (tensor / platen - 1.0).abs() < 0.03,
+        "platen {platen:e} Pa, tensor {tensor:e} Pa"
+    );
 }

@@ -1,0 +1,130 @@
+//! Properties of a generated specimen and of the solver that a user relies on without seeing.
+
+use rockdem::loading::{run_ucs, Control};
+use rockdem::measurement::average_stress;
+use rockdem::scene::Scene;
+use rockdem::solver::Solver;
+use rockdem::specimen::{build, solver_for};
+
+fn small() -> Scene {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/scenes/small_ucs.ron"
+    ))
+    .unwrap();
+    Scene::from_ron_str(&text, "small_ucs.ron").unwrap()
+}
+
+#[test]
+fn genesis_fills_the_box_at_about_the_target_porosity_and_bonds_every_contact() {
+    let scene = small();
+    let (s, _) = build(&scene, &mut |_| {});
+    // The box keeps its size (radii are scaled, not walls moved) to within the servo's hold.
+    assert!((s.width / scene.specimen.width_m - 1.0).abs() < 1e-3);
+    assert!((s.height / scene.specimen.height_m - 1.0).abs() < 1e-3);
+    // Releasing the locked-in stress and removing floaters opens the packing a few per cent
+    // beyond the 14.37 % target of the expansion.
+    assert!(
+        s.porosity > 0.1437 && s.porosity < 0.25,
+        "porosity {}",
+        s.porosity
+    );
+    assert!(s.floaters_removed < s.model.particles.len() / 8);
+    let coordination = 2.0 * s.bonds as f64 / s.model.particles.len() as f64;
+    assert!(coordination > 3.0, "bonds per particle ×2 = {coordination}");
+    assert!(!s.left_gauge.is_empty() && !s.right_gauge.is_empty());
+    let (lo, hi) = s.model.extent();
+    assert!(lo.y > -1e-4 && hi.y < scene.specimen.height_m + 1e-4);
+}
+
+#[test]
+fn genesis_is_deterministic_and_depends_on_the_seed() {
+    let scene = small();
+    let (a, _) = build(&scene, &mut |_| {});
+    let (b, _) = build(&scene, &mut |_| {});
+    assert_eq!(a.model, b.model);
+    let mut other = scene.clone();
+    other.seed += 1;
+    let (c, _) = build(&other, &mut |_| {});
+    assert_ne!(a.model.particles.body, c.model.particles.body);
+}
+
+/// The solver holds only scratch: a fresh solver on a copy of the model continues bit for bit
+/// the same as the original one.
+#[test]
+fn dropping_and_rebuilding_the_solver_changes_nothing() {
+    let scene = small();
+    let (mut s, mut solver) = build(&scene, &mut |_| {});
+    let top = s
+        .model
+        .walls
+        .iter()
+        .position(|w| w.role == rockdem::walls::WallRole::TopPlaten)
+        .unwrap();
+    s.model.walls[top].vel = glam::DVec2::new(0.0, -0.05);
+    for _ in 0..3000 {
+        solver.step(&mut s.model);
+    }
+    let mut copy = s.model.clone();
+    let mut fresh: Solver = solver_for(&scene);
+    fresh.prepare(&mut copy);
+    copy.dt = s.model.dt;
+    for _ in 0..3000 {
+        solver.step(&mut s.model);
+        fresh.step(&mut copy);
+    }
+    assert_eq!(s.model.particles.body, copy.particles.body);
+}
+
+/// Under quasi-static loading the stress on the platens equals the Love–Weber average stress of
+/// the particles. Over the whole specimen (every particle, the platen contacts included, volume
+/// W·H·t) the two are the same sum in static equilibrium, so they agree to the inertia left in
+/// the quasi-static test: 2 %. Over the middle half the region holds ~100 particles of a 380
+/// particle specimen and which contacts its edge cuts is a sampling error of several per cent:
+/// 10 %.
+#[test]
+fn platen_stress_agrees_with_the_average_stress_of_the_particles() {
+    let scene = small();
+    let (mut s, mut solver) = build(&scene, &mut |_| {});
+    let mut platen = 0.0;
+    run_ucs(&mut s, &mut solver, &scene.loading, &mut |p| {
+        platen = p.row.stress;
+        if p.row.stress > 30e6 {
+            Control::Stop
+        } else {
+            Control::Continue
+        }
+    });
+    let bottom = s.model.walls[0].point.y.min(s.model.walls[1].point.y);
+    let top = s.model.walls[0].point.y.max(s.model.walls[1].point.y);
+    let (lo, hi) = s.model.extent();
+    // Every particle, in a region 1 m wider than the specimen each side; the sum is then
+    // rescaled from that region's volume to the specimen's W·H·t.
+    let wide = average_stress(
+        &s.model,
+        glam::DVec2::new(lo.x - 1.0, bottom),
+        glam::DVec2::new(hi.x + 1.0, top),
+    );
+    let full = wide.y_axis.y * (2.0 + hi.x - lo.x) / s.width;
+    assert!(
+        (full / platen - 1.0).abs() < 0.02,
+        "platen {platen:e} Pa, whole specimen {full:e} Pa"
+    );
+    let size = hi - lo;
+    let middle = average_stress(
+        &s.model,
+        lo + size * glam::DVec2::new(0.2, 0.25),
+        lo + size * glam::DVec2::new(0.8, 0.75),
+    );
+    assert!(
+        (middle.y_axis.y / platen - 1.0).abs() < 0.10,
+        "platen {platen:e} Pa, middle {:e} Pa",
+        middle.y_axis.y
+    );
+    // Uniaxial: the lateral stress is small against the axial one.
+    assert!(
+        middle.x_axis.x.abs() < 0.15 * platen,
+        "lateral {:e}",
+        middle.x_axis.x
+    );
+}
