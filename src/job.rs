@@ -1,10 +1,14 @@
 //! A complete test job from a scene: genesis, the loading test, and the analysis of its record.
 //! The CLI's `run`, `calibrate` and `bench` all go through here, so they measure the same thing.
+//!
+//! A job can be checkpointed while the test runs (the observer decides when) and resumed from
+//! the checkpoint; the resumed job ends bit for bit where the uninterrupted one would.
 
-use crate::loading::{run_ucs, Control, Progress, TestRecord};
+use crate::loading::{Control, Progress, TestRecord, UcsTest};
 use crate::measurement::{analyse, CompressionResults};
 use crate::scene::{Scene, TestKind};
-use crate::specimen::{build, GenesisStage, Specimen};
+use crate::specimen::{build, solver_for, GenesisStage, Specimen};
+use serde::{Deserialize, Serialize};
 use std::time::Instant;
 
 /// What a job produced.
@@ -13,29 +17,45 @@ pub struct JobOutcome {
     pub record: TestRecord,
     pub results: CompressionResults,
     pub warnings: Vec<String>,
-    /// Wall-clock seconds of genesis and of the test.
+    /// Wall-clock seconds of genesis and of the test (summed over resumed parts).
     pub genesis_s: f64,
     pub test_s: f64,
-    /// Particle-steps per second during the test.
+    /// Particle-steps per second during the test (of the last part, if resumed).
     pub particle_steps_per_s: f64,
-    /// The time step used at the start of the test and its critical value, s.
+    /// The time step of the test and the smallest critical step met during it, s.
     pub dt: f64,
     pub critical_dt: f64,
 }
 
-/// A job that cannot run with this scene once the specimen exists.
+/// A test in progress, as saved to disk.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Checkpoint {
+    pub scene: Scene,
+    pub test: UcsTest,
+    pub genesis_s: f64,
+    pub test_s: f64,
+}
+
 #[derive(Debug, thiserror::Error)]
 pub enum JobError {
     #[error("field `solver.fixed_timestep_s` = {dt:e}: above the critical time step {critical:.3e} s of the generated specimen")]
     TimestepAboveCritical { dt: f64, critical: f64 },
+    #[error("interrupted at test step {step}")]
+    Interrupted { step: u64 },
 }
 
-/// Observer hooks for a job: genesis stages, and test progress (which can stop the test).
+/// Observer hooks for a job: genesis stages, test progress (which can stop the test), and
+/// checkpoints.
 pub trait JobObserver {
     fn genesis(&mut self, _stage: GenesisStage) {}
     fn test(&mut self, _progress: Progress) -> Control {
         Control::Continue
     }
+    /// Asked at every recorded row; true to have `save` called now.
+    fn checkpoint_due(&mut self) -> bool {
+        false
+    }
+    fn save(&mut self, _checkpoint: &Checkpoint) {}
 }
 
 /// An observer that watches nothing.
@@ -43,42 +63,90 @@ pub struct Silent;
 impl JobObserver for Silent {}
 
 pub fn run(scene: &Scene, observer: &mut dyn JobObserver) -> Result<JobOutcome, JobError> {
+    run_from(scene, None, observer)
+}
+
+/// Runs a job, from the start or from a checkpoint of the same scene.
+pub fn run_from(
+    scene: &Scene,
+    resume: Option<Checkpoint>,
+    observer: &mut dyn JobObserver,
+) -> Result<JobOutcome, JobError> {
     let t0 = Instant::now();
-    let (mut specimen, mut solver) = build(scene, &mut |s| observer.genesis(s));
-    solver.invalidate();
-    solver.prepare(&mut specimen.model);
-    let critical_dt = solver.critical_timestep();
-    let dt = specimen.model.dt;
+    let (mut test, mut solver, genesis_s, test_s_before) = match resume {
+        Some(cp) => {
+            let mut solver = solver_for(scene);
+            let mut test = cp.test;
+            solver.prepare(&mut test.specimen.model);
+            (test, solver, cp.genesis_s, cp.test_s)
+        }
+        None => {
+            let (specimen, mut solver) = build(scene, &mut |s| observer.genesis(s));
+            let mut test = match scene.loading.test {
+                TestKind::Ucs => UcsTest::new(specimen, &scene.loading),
+            };
+            solver.invalidate();
+            solver.prepare(&mut test.specimen.model);
+            (test, solver, t0.elapsed().as_secs_f64(), 0.0)
+        }
+    };
+    let critical = solver.critical_timestep();
     if let Some(fixed) = scene.solver.fixed_timestep_s {
-        if fixed > critical_dt {
+        if fixed > critical {
             return Err(JobError::TimestepAboveCritical {
                 dt: fixed,
-                critical: critical_dt,
+                critical,
             });
         }
     }
-    let genesis_s = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
-    let record = match scene.loading.test {
-        TestKind::Ucs => run_ucs(&mut specimen, &mut solver, &scene.loading, &mut |p| {
-            observer.test(p)
-        }),
-    };
-    let test_s = t1.elapsed().as_secs_f64();
+    let steps_before = test.steps;
+    while test.stop.is_none() {
+        let Some(row) = test.step(&mut solver) else {
+            continue;
+        };
+        let answer = observer.test(Progress {
+            row: &row,
+            peak_stress: test.peak_stress(),
+            max_axial_strain: scene.loading.max_axial_strain,
+        });
+        let interrupted = answer == Control::Stop;
+        if interrupted || observer.checkpoint_due() {
+            observer.save(&Checkpoint {
+                scene: scene.clone(),
+                test: test.clone(),
+                genesis_s,
+                test_s: test_s_before + t1.elapsed().as_secs_f64(),
+            });
+        }
+        if interrupted {
+            return Err(JobError::Interrupted { step: test.steps });
+        }
+    }
+    let part_s = t1.elapsed().as_secs_f64();
+    let record = test.record();
     let results = analyse(&record);
-    let warnings = results.warnings(
+    let mut warnings = results.warnings(
         scene.loading.platen_balance_tolerance,
         scene.loading.energy_ratio_tolerance,
     );
-    let particle_steps_per_s =
-        specimen.model.particles.len() as f64 * record.steps as f64 / test_s.max(1e-9);
+    let dt = test.specimen.model.dt;
+    let critical_dt = solver.min_critical_timestep();
+    if dt > critical_dt {
+        warnings.push(format!(
+            "the time step {dt:.3e} s rose above the critical step {critical_dt:.3e} s during the test (more contacts formed); lower solver.timestep_safety"
+        ));
+    }
+    let particle_steps_per_s = test.specimen.model.particles.len() as f64
+        * (test.steps - steps_before) as f64
+        / part_s.max(1e-9);
     Ok(JobOutcome {
-        specimen,
+        specimen: test.specimen,
         record,
         results,
         warnings,
         genesis_s,
-        test_s,
+        test_s: test_s_before + part_s,
         particle_steps_per_s,
         dt,
         critical_dt,

@@ -12,6 +12,7 @@
 //! specimen that bulges has a negative lateral strain.
 
 use crate::ae::Crack;
+use crate::bonds::CrackKind;
 use crate::model::Model;
 use crate::scene::Loading;
 use crate::solver::Solver;
@@ -91,95 +92,169 @@ fn mean_x(model: &Model, gauge: &[u32]) -> f64 {
     sum / gauge.len().max(1) as f64
 }
 
-/// Runs a uniaxial compression test on the specimen.
+/// A uniaxial compression test in progress: the specimen, what has been recorded so far and the
+/// little state the stop rule needs. It is plain data, so a checkpoint of a test is this value and
+/// a resumed test goes on exactly as an uninterrupted one.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct UcsTest {
+    pub specimen: Specimen,
+    pub loading: Loading,
+    pub curve: Vec<CurveRow>,
+    pub cracks: Vec<Crack>,
+    /// Test steps taken.
+    pub steps: u64,
+    /// Platen separation and gauge width at the start, m.
+    h0: f64,
+    w0: f64,
+    top: usize,
+    bottom: usize,
+    tensile: usize,
+    shear: usize,
+    peak: f64,
+    /// The stress of the last step, Pa.
+    pub stress: f64,
+    pub stop: Option<StopReason>,
+}
+
+impl UcsTest {
+    pub fn new(specimen: Specimen, loading: &Loading) -> Self {
+        let model = &specimen.model;
+        let slot = |role| {
+            model
+                .walls
+                .iter()
+                .position(|w| w.role == role)
+                .expect("a UCS specimen has both platens")
+        };
+        let top = slot(WallRole::TopPlaten);
+        let bottom = slot(WallRole::BottomPlaten);
+        let h0 = model.walls[top].point.y - model.walls[bottom].point.y;
+        let w0 = mean_x(model, &specimen.right_gauge) - mean_x(model, &specimen.left_gauge);
+        Self {
+            specimen,
+            loading: loading.clone(),
+            curve: Vec::new(),
+            cracks: Vec::new(),
+            steps: 0,
+            h0,
+            w0,
+            top,
+            bottom,
+            tensile: 0,
+            shear: 0,
+            peak: 0.0,
+            stress: 0.0,
+            stop: None,
+        }
+    }
+
+    /// The largest stress so far, Pa.
+    pub fn peak_stress(&self) -> f64 {
+        self.peak
+    }
+
+    /// Axial strain now.
+    pub fn strain_axial(&self) -> f64 {
+        let w = &self.specimen.model.walls;
+        (self.h0 - (w[self.top].point.y - w[self.bottom].point.y)) / self.h0
+    }
+
+    /// Advances one step; returns the new curve row when one was recorded in this step.
+    pub fn step(&mut self, solver: &mut Solver) -> Option<CurveRow> {
+        let loading = &self.loading;
+        let model = &mut self.specimen.model;
+        let area = self.specimen.width * model.particles.thickness;
+        let v = ramped_speed(loading.platen_velocity_m_s, self.steps, loading.ramp_steps);
+        model.walls[self.top].vel = DVec2::new(0.0, -v);
+        model.walls[self.bottom].vel = DVec2::ZERO;
+        solver.step(model);
+        self.steps += 1;
+        let s_top = solver
+            .wall_load(self.top)
+            .stress(model.walls[self.top].normal, area);
+        let s_bottom = solver
+            .wall_load(self.bottom)
+            .stress(model.walls[self.bottom].normal, area);
+        let stress = 0.5 * (s_top + s_bottom);
+        self.stress = stress;
+        for b in solver.breaks() {
+            match b.kind {
+                CrackKind::Tensile => self.tensile += 1,
+                CrackKind::Shear => self.shear += 1,
+            }
+            self.cracks.push(Crack::from_break(b, self.steps, stress));
+        }
+        let strain_axial = self.strain_axial();
+        let mut recorded = None;
+        if self.steps.is_multiple_of(loading.record_every_steps) {
+            let model = &self.specimen.model;
+            let w = mean_x(model, &self.specimen.right_gauge)
+                - mean_x(model, &self.specimen.left_gauge);
+            let row = CurveRow {
+                step: self.steps,
+                time_s: self.steps as f64 * model.dt,
+                strain_axial,
+                strain_lateral: (self.w0 - w) / self.w0,
+                stress,
+                stress_top: s_top,
+                stress_bottom: s_bottom,
+                cracks_tensile: self.tensile,
+                cracks_shear: self.shear,
+                kinetic_energy: model.particles.kinetic_energy(),
+                strain_energy: model.strain_energy(),
+            };
+            self.curve.push(row);
+            self.peak = self.peak.max(stress);
+            if self.peak > 0.0 && stress < loading.stop_fraction * self.peak {
+                self.stop = Some(StopReason::PostPeak);
+            }
+            recorded = Some(row);
+        }
+        if self.stop.is_none() && strain_axial >= loading.max_axial_strain {
+            self.stop = Some(StopReason::MaxStrain);
+        }
+        recorded
+    }
+
+    /// Runs until the stop rule or the observer ends the test.
+    pub fn run(&mut self, solver: &mut Solver, observer: &mut dyn FnMut(Progress) -> Control) {
+        while self.stop.is_none() {
+            if let Some(row) = self.step(solver) {
+                let answer = observer(Progress {
+                    row: &row,
+                    peak_stress: self.peak,
+                    max_axial_strain: self.loading.max_axial_strain,
+                });
+                if answer == Control::Stop && self.stop.is_none() {
+                    self.stop = Some(StopReason::Interrupted);
+                }
+            }
+        }
+    }
+
+    /// The record of the test so far.
+    pub fn record(&self) -> TestRecord {
+        TestRecord {
+            curve: self.curve.clone(),
+            cracks: self.cracks.clone(),
+            stop: self.stop.unwrap_or(StopReason::Interrupted),
+            steps: self.steps,
+            width: self.specimen.width,
+            height: self.h0,
+            thickness: self.specimen.model.particles.thickness,
+        }
+    }
+}
+
+/// Runs a uniaxial compression test on the specimen (genesis output) to its end.
 pub fn run_ucs(
     specimen: &mut Specimen,
     solver: &mut Solver,
     loading: &Loading,
     observer: &mut dyn FnMut(Progress) -> Control,
 ) -> TestRecord {
-    let model = &mut specimen.model;
-    let thickness = model.particles.thickness;
-    let area = specimen.width * thickness;
-    let slot = |m: &Model, role| {
-        m.walls
-            .iter()
-            .position(|w| w.role == role)
-            .expect("a UCS specimen has both platens")
-    };
-    let top = slot(model, WallRole::TopPlaten);
-    let bottom = slot(model, WallRole::BottomPlaten);
-    let h0 = model.walls[top].point.y - model.walls[bottom].point.y;
-    let w0 = mean_x(model, &specimen.right_gauge) - mean_x(model, &specimen.left_gauge);
-
-    let mut curve = Vec::new();
-    let mut cracks: Vec<Crack> = Vec::new();
-    let (mut tensile, mut shear) = (0usize, 0usize);
-    let mut peak = 0.0f64;
-    let mut stop = StopReason::MaxStrain;
-    let start_step = model.step;
-    loop {
-        let k = model.step - start_step;
-        let v = ramped_speed(loading.platen_velocity_m_s, k, loading.ramp_steps);
-        model.walls[top].vel = DVec2::new(0.0, -v);
-        model.walls[bottom].vel = DVec2::ZERO;
-        solver.step(model);
-        let normal_top = model.walls[top].normal;
-        let normal_bottom = model.walls[bottom].normal;
-        let s_top = solver.wall_load(top).stress(normal_top, area);
-        let s_bottom = solver.wall_load(bottom).stress(normal_bottom, area);
-        let stress = 0.5 * (s_top + s_bottom);
-        for b in solver.breaks() {
-            match b.kind {
-                crate::bonds::CrackKind::Tensile => tensile += 1,
-                crate::bonds::CrackKind::Shear => shear += 1,
-            }
-            cracks.push(Crack::from_break(b, model.step, stress));
-        }
-        let h = model.walls[top].point.y - model.walls[bottom].point.y;
-        let strain_axial = (h0 - h) / h0;
-        if (model.step - start_step).is_multiple_of(loading.record_every_steps) {
-            let w = mean_x(model, &specimen.right_gauge) - mean_x(model, &specimen.left_gauge);
-            let row = CurveRow {
-                step: model.step - start_step,
-                time_s: model.time,
-                strain_axial,
-                strain_lateral: (w0 - w) / w0,
-                stress,
-                stress_top: s_top,
-                stress_bottom: s_bottom,
-                cracks_tensile: tensile,
-                cracks_shear: shear,
-                kinetic_energy: model.particles.kinetic_energy(),
-                strain_energy: model.strain_energy(),
-            };
-            curve.push(row);
-            peak = peak.max(stress);
-            let answer = observer(Progress {
-                row: &row,
-                peak_stress: peak,
-                max_axial_strain: loading.max_axial_strain,
-            });
-            if answer == Control::Stop {
-                stop = StopReason::Interrupted;
-                break;
-            }
-            if peak > 0.0 && stress < loading.stop_fraction * peak {
-                stop = StopReason::PostPeak;
-                break;
-            }
-        }
-        if strain_axial >= loading.max_axial_strain {
-            break;
-        }
-    }
-    TestRecord {
-        curve,
-        cracks,
-        stop,
-        steps: model.step - start_step,
-        width: specimen.width,
-        height: h0,
-        thickness,
-    }
+    let mut test = UcsTest::new(specimen.clone(), loading);
+    test.run(solver, observer);
+    *specimen = test.specimen.clone();
+    test.record()
 }

@@ -10,6 +10,8 @@ use rockdem::output::{self, Staging};
 use rockdem::scene::{Scene, SceneError, MPA};
 use rockdem::specimen::GenesisStage;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 #[derive(Parser)]
@@ -47,6 +49,14 @@ enum Command {
         /// Override the scene's seed.
         #[arg(long)]
         seed: Option<u64>,
+        /// Save a checkpoint of the running test to DIR.partial/checkpoint.bin every this many
+        /// seconds (0: never). Ctrl-C also saves one before stopping.
+        #[arg(long, default_value_t = 30.0)]
+        checkpoint_every_s: f64,
+        /// Continue the test saved in DIR.partial/checkpoint.bin (same scene and seed) instead of
+        /// starting over; the result is identical to an uninterrupted run.
+        #[arg(long)]
+        resume: bool,
     },
     /// Scale stiffness and bond strengths until UCS and E match targets; writes the calibrated
     /// scene (calibrated.ron), a log of every iteration (calibration.csv) and the final run.
@@ -90,6 +100,8 @@ enum InputError {
     Job(#[from] JobError),
     #[error("--target {0}: expected ucs_mpa=VALUE,young_gpa=VALUE")]
     Target(String),
+    #[error("--resume: {0}")]
+    Resume(String),
 }
 
 fn main() {
@@ -104,7 +116,13 @@ fn main() {
         }
     }
     let result = match &cli.command {
-        Command::Run { scene, out, seed } => cmd_run(scene, out, *seed, cli.quiet),
+        Command::Run {
+            scene,
+            out,
+            seed,
+            checkpoint_every_s,
+            resume,
+        } => cmd_run(scene, out, *seed, *checkpoint_every_s, *resume, cli.quiet),
         Command::Calibrate {
             scene,
             target,
@@ -136,10 +154,13 @@ fn load_scene(path: &Path) -> Result<Scene> {
     Ok(Scene::from_ron_str(&text, &path.display().to_string()).map_err(InputError::from)?)
 }
 
-/// A spinner on stderr showing genesis stages and test progress.
+/// A spinner on stderr showing genesis stages and test progress; saves checkpoints when asked.
 struct Bar {
     bar: Option<ProgressBar>,
     label: String,
+    checkpoint: Option<(PathBuf, Duration)>,
+    last_save: Instant,
+    interrupt: Option<Arc<AtomicBool>>,
 }
 
 impl Bar {
@@ -157,6 +178,9 @@ impl Bar {
         Self {
             bar,
             label: label.to_string(),
+            checkpoint: None,
+            last_save: Instant::now(),
+            interrupt: None,
         }
     }
     fn finish(&self) {
@@ -192,8 +216,52 @@ impl JobObserver for Bar {
                 r.cracks_shear
             ));
         }
-        Control::Continue
+        match &self.interrupt {
+            Some(flag) if flag.load(Ordering::Relaxed) => Control::Stop,
+            _ => Control::Continue,
+        }
     }
+    fn checkpoint_due(&mut self) -> bool {
+        matches!(&self.checkpoint, Some((_, every)) if self.last_save.elapsed() >= *every)
+    }
+    fn save(&mut self, checkpoint: &job::Checkpoint) {
+        let Some((path, _)) = &self.checkpoint else {
+            return;
+        };
+        self.last_save = Instant::now();
+        if let Err(e) = save_checkpoint(path, checkpoint) {
+            eprintln!("warning: checkpoint not saved: {e:#}");
+        }
+    }
+}
+
+fn save_checkpoint(path: &Path, checkpoint: &job::Checkpoint) -> Result<()> {
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir)?;
+    }
+    let bytes = postcard::to_allocvec(checkpoint)?;
+    let tmp = path.with_extension("bin.tmp");
+    std::fs::write(&tmp, bytes).with_context(|| format!("cannot write {}", tmp.display()))?;
+    std::fs::rename(&tmp, path)?;
+    Ok(())
+}
+
+fn load_checkpoint(path: &Path, scene: &Scene) -> Result<job::Checkpoint, InputError> {
+    let bytes = std::fs::read(path)
+        .map_err(|e| InputError::Resume(format!("cannot read {}: {e}", path.display())))?;
+    let cp: job::Checkpoint = postcard::from_bytes(&bytes).map_err(|e| {
+        InputError::Resume(format!(
+            "{} is not a checkpoint of this version: {e}",
+            path.display()
+        ))
+    })?;
+    if &cp.scene != scene {
+        return Err(InputError::Resume(format!(
+            "{} was saved for a different scene or seed; run without --resume to start over",
+            path.display()
+        )));
+    }
+    Ok(cp)
 }
 
 fn write_run(dir: &Path, scene: &Scene, out: &job::JobOutcome, wall_s: f64) -> Result<PathBuf> {
@@ -221,15 +289,58 @@ fn write_run(dir: &Path, scene: &Scene, out: &job::JobOutcome, wall_s: f64) -> R
     staging.commit()
 }
 
-fn cmd_run(path: &Path, dir: &Path, seed: Option<u64>, quiet: bool) -> Result<()> {
+fn cmd_run(
+    path: &Path,
+    dir: &Path,
+    seed: Option<u64>,
+    checkpoint_every_s: f64,
+    resume: bool,
+    quiet: bool,
+) -> Result<()> {
     let mut scene = load_scene(path)?;
     if let Some(s) = seed {
         scene.seed = s;
     }
+    let mut partial = dir.as_os_str().to_owned();
+    partial.push(".partial");
+    let checkpoint_path = PathBuf::from(partial).join("checkpoint.bin");
+    let start = if resume {
+        Some(load_checkpoint(&checkpoint_path, &scene)?)
+    } else {
+        None
+    };
     let t0 = Instant::now();
     let mut bar = Bar::new(quiet, &scene.name);
-    let out = job::run(&scene, &mut bar).map_err(InputError::from)?;
+    let interrupt = Arc::new(AtomicBool::new(false));
+    {
+        let flag = interrupt.clone();
+        // A second Ctrl-C while the checkpoint is written ends the process the usual way.
+        let _ = ctrlc::set_handler(move || {
+            if flag.swap(true, Ordering::Relaxed) {
+                std::process::exit(130);
+            }
+        });
+    }
+    bar.interrupt = Some(interrupt);
+    bar.checkpoint = Some((
+        checkpoint_path.clone(),
+        if checkpoint_every_s > 0.0 {
+            Duration::from_secs_f64(checkpoint_every_s)
+        } else {
+            Duration::MAX
+        },
+    ));
+    let result = job::run_from(&scene, start, &mut bar);
     bar.finish();
+    if let Err(JobError::Interrupted { step }) = &result {
+        eprintln!(
+            "interrupted at test step {step}; the test is saved in {}. Continue it with:\n  rockdem run {} --out {} --resume",
+            checkpoint_path.display(),
+            path.display(),
+            dir.display()
+        );
+    }
+    let out = result.map_err(InputError::from)?;
     let wall_s = t0.elapsed().as_secs_f64();
     for w in &out.warnings {
         eprintln!("warning: {w}");

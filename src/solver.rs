@@ -20,8 +20,10 @@
 //!
 //! The time step is safety × min over particles of √(m/k_tran) and √(I/k_rot), with k_tran the sum
 //! of the larger of kn, ks over the particle's contacts (at least one contact's worth, so a
-//! particle that is free now is safe when it lands) and k_rot the sum of ks·arm². It is
-//! re-evaluated at each neighbour rebuild.
+//! particle that is free now is safe when it lands) and k_rot the sum of ks·arm². It is chosen
+//! when a phase starts (`invalidate`) and then held, so that the run is a function of the model
+//! alone; the critical step is re-evaluated at every rebuild and the smallest is reported, so a
+//! test can say whether its step stayed below critical.
 
 use crate::bonds::CrackKind;
 use crate::contacts::{linear_contact_bond, Contact, ContactForce};
@@ -84,8 +86,10 @@ pub struct Solver {
     breaks: Vec<BondBreak>,
     wall_loads: [WallLoad; MAX_WALLS],
     stale: bool,
+    retime: bool,
     rebuilds: u64,
     critical_dt: f64,
+    min_critical_dt: f64,
 }
 
 struct ParticleChunkSum {
@@ -106,19 +110,23 @@ impl Solver {
             breaks: Vec::new(),
             wall_loads: [WallLoad::default(); MAX_WALLS],
             stale: true,
+            retime: false,
             rebuilds: 0,
             critical_dt: f64::INFINITY,
+            min_critical_dt: f64::INFINITY,
         }
     }
 
-    /// Forces a neighbour rebuild before the next step (after radii or particles changed).
+    /// Forces a neighbour rebuild and a new time step before the next step (after radii or
+    /// particles changed).
     pub fn invalidate(&mut self) {
         self.stale = true;
+        self.retime = true;
     }
 
     pub fn set_time_step(&mut self, rule: TimeStep) {
         self.time_step = rule;
-        self.stale = true;
+        self.invalidate();
     }
 
     /// Bonds broken in the last step, in contact order.
@@ -138,6 +146,11 @@ impl Solver {
     /// The critical time step at the last neighbour rebuild, s.
     pub fn critical_timestep(&self) -> f64 {
         self.critical_dt
+    }
+
+    /// The smallest critical time step seen at any rebuild since this solver was made, s.
+    pub fn min_critical_timestep(&self) -> f64 {
+        self.min_critical_dt
     }
 
     /// Rebuilds the neighbour list (keeping contact history) and the time step if needed, without
@@ -303,11 +316,18 @@ impl Solver {
         self.ref_pos
             .extend(model.particles.body.iter().map(|b| b.pos));
         self.critical_dt = critical_timestep(model);
-        model.dt = match self.time_step {
-            TimeStep::Auto { safety } => safety * self.critical_dt,
-            TimeStep::Fixed(dt) => dt,
-        };
+        self.min_critical_dt = self.min_critical_dt.min(self.critical_dt);
+        // The step is chosen only when asked (a new phase, changed radii) or for a model that has
+        // none, never by a rebuild the skin triggered: so a fresh solver on a saved model goes on
+        // exactly as the old one would have.
+        if self.retime || model.dt <= 0.0 {
+            model.dt = match self.time_step {
+                TimeStep::Auto { safety } => safety * self.critical_dt,
+                TimeStep::Fixed(dt) => dt,
+            };
+        }
         self.stale = false;
+        self.retime = false;
         self.rebuilds += 1;
     }
 

@@ -79,9 +79,8 @@ fn dropping_and_rebuilding_the_solver_changes_nothing() {
 /// Under quasi-static loading the stress on the platens equals the Love–Weber average stress of
 /// the particles. Over the whole specimen (every particle, the platen contacts included, volume
 /// W·H·t) the two are the same sum in static equilibrium, so they agree to the inertia left in
-/// the quasi-static test: 2 %. Over the middle half the region holds ~100 particles of a 380
-/// particle specimen and which contacts its edge cuts is a sampling error of several per cent:
-/// 10 %.
+/// the quasi-static test: 2 %. (A region away from the free sides would not do in a specimen 14
+/// grains wide: the stress there is 10–15 % above the mean, the sides carry less.)
 #[test]
 fn platen_stress_agrees_with_the_average_stress_of_the_particles() {
     let scene = small();
@@ -110,21 +109,69 @@ fn platen_stress_agrees_with_the_average_stress_of_the_particles() {
         (full / platen - 1.0).abs() < 0.02,
         "platen {platen:e} Pa, whole specimen {full:e} Pa"
     );
+    // A band across the full width over the middle half of the height: every horizontal cut
+    // carries the whole platen force, so the band's average σyy (over the specimen's width, its
+    // particles only) is the platen stress too, up to which contacts the band's two edges cut.
     let size = hi - lo;
-    let middle = average_stress(
-        &s.model,
-        lo + size * glam::DVec2::new(0.2, 0.25),
-        lo + size * glam::DVec2::new(0.8, 0.75),
+    let (a, b) = (
+        glam::DVec2::new(lo.x - 1.0, lo.y + 0.25 * size.y),
+        glam::DVec2::new(hi.x + 1.0, lo.y + 0.75 * size.y),
     );
+    let band = average_stress(&s.model, a, b);
+    let band_yy = band.y_axis.y * (b.x - a.x) / s.width;
     assert!(
-        (middle.y_axis.y / platen - 1.0).abs() < 0.10,
-        "platen {platen:e} Pa, middle {:e} Pa",
-        middle.y_axis.y
+        (band_yy / platen - 1.0).abs() < 0.05,
+        "platen {platen:e} Pa, band {band_yy:e} Pa"
     );
+    let middle = band;
     // Uniaxial: the lateral stress is small against the axial one.
     assert!(
         middle.x_axis.x.abs() < 0.15 * platen,
         "lateral {:e}",
         middle.x_axis.x
     );
+}
+
+/// A test stopped part-way, saved through the on-disk format and resumed, ends bit for bit where
+/// the uninterrupted test ends.
+#[test]
+fn a_resumed_test_ends_exactly_where_an_uninterrupted_one_does() {
+    use rockdem::job::{self, Checkpoint, JobError, JobObserver, Silent};
+    use rockdem::loading::Progress;
+    struct StopAt {
+        at: usize,
+        rows: usize,
+        saved: Option<Checkpoint>,
+    }
+    impl JobObserver for StopAt {
+        fn test(&mut self, _: Progress) -> Control {
+            self.rows += 1;
+            if self.rows == self.at {
+                Control::Stop
+            } else {
+                Control::Continue
+            }
+        }
+        fn save(&mut self, cp: &Checkpoint) {
+            self.saved = Some(cp.clone());
+        }
+    }
+    let scene = small();
+    let full = job::run(&scene, &mut Silent).unwrap();
+    let mut stopper = StopAt {
+        at: 150,
+        rows: 0,
+        saved: None,
+    };
+    assert!(matches!(
+        job::run(&scene, &mut stopper),
+        Err(JobError::Interrupted { .. })
+    ));
+    let bytes = postcard::to_allocvec(&stopper.saved.unwrap()).unwrap();
+    let checkpoint: Checkpoint = postcard::from_bytes(&bytes).unwrap();
+    assert!(checkpoint.test.steps > 0 && checkpoint.test.stop.is_none());
+    let resumed = job::run_from(&scene, Some(checkpoint), &mut Silent).unwrap();
+    assert_eq!(full.record.curve, resumed.record.curve);
+    assert_eq!(full.record.cracks, resumed.record.cracks);
+    assert_eq!(full.specimen.model, resumed.specimen.model);
 }
