@@ -30,6 +30,10 @@ pub enum CrackKind {
     Tensile,
     /// Shear force above the shear strength.
     Shear,
+    /// A smooth-joint bond broken in tension.
+    JointTensile,
+    /// A smooth-joint bond broken in shear.
+    JointShear,
 }
 
 impl CrackKind {
@@ -37,7 +41,25 @@ impl CrackKind {
         match self {
             CrackKind::Tensile => "tensile",
             CrackKind::Shear => "shear",
+            CrackKind::JointTensile => "joint_tensile",
+            CrackKind::JointShear => "joint_shear",
         }
+    }
+
+    /// Every kind, in the order of the crack-count columns.
+    pub const ALL: [CrackKind; 4] = [
+        CrackKind::Tensile,
+        CrackKind::Shear,
+        CrackKind::JointTensile,
+        CrackKind::JointShear,
+    ];
+
+    pub fn index(self) -> usize {
+        self as usize
+    }
+
+    pub fn on_joint(self) -> bool {
+        matches!(self, CrackKind::JointTensile | CrackKind::JointShear)
     }
 }
 

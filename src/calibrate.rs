@@ -7,7 +7,10 @@
 //! shear strength). Each iteration runs the full test and rescales:
 //! stiffness ×= E_target / E, strength ×= (UCS_target / UCS)^(1/s), where s is the measured
 //! log-slope of UCS against the strength factor (1 at the start; from the last two iterations
-//! after, kept within [0.5, 2]). It stops when both are within the tolerance.
+//! after, kept within [0.5, 2]), kept inside the bracket of strength factors already known to
+//! give too low and too high a UCS. Every iteration tests the same packing (the genesis stiffness
+//! is fixed to the base scene's), so UCS and E are smooth functions of the two factors. It stops
+//! when both are within the tolerance.
 
 use crate::scene::Scene;
 use serde::Serialize;
@@ -37,6 +40,12 @@ pub struct Iteration {
 /// The scene with its stiffnesses scaled by `a` and bond strengths by `b`.
 pub fn scaled(base: &Scene, a: f64, b: f64) -> Scene {
     let mut s = base.clone();
+    // The same packing for every iteration: genesis keeps the base stiffness.
+    s.specimen.genesis_kn_n_per_m = Some(
+        base.specimen
+            .genesis_kn_n_per_m
+            .unwrap_or(base.material.particle_kn_n_per_m),
+    );
     let m = &mut s.material;
     m.particle_kn_n_per_m *= a;
     m.wall_kn_n_per_m = m.wall_kn_n_per_m.map(|k| k * a);
@@ -92,6 +101,22 @@ pub fn calibrate<E>(
         }
         a *= targets.young / young;
         b *= (targets.ucs / ucs).powf(1.0 / slope);
+        // Keep the strength inside the bracket the iterations have found (a factor that gave too
+        // low a UCS below, one that gave too high above); bisect it in log space otherwise.
+        let target_mpa = targets.ucs / 1e6;
+        let below = history
+            .iter()
+            .filter(|i| i.ucs_mpa < target_mpa)
+            .map(|i| i.strength_factor)
+            .fold(f64::NEG_INFINITY, f64::max);
+        let above = history
+            .iter()
+            .filter(|i| i.ucs_mpa > target_mpa)
+            .map(|i| i.strength_factor)
+            .fold(f64::INFINITY, f64::min);
+        if below.is_finite() && above.is_finite() && below < above && !(b > below && b < above) {
+            b = (below * above).sqrt();
+        }
     }
     let best = history
         .iter()

@@ -10,13 +10,16 @@ pub mod bonds;
 pub mod calibrate;
 pub mod contacts;
 pub mod job;
+pub mod joints;
 pub mod loading;
 pub mod measurement;
 pub mod model;
 pub mod particles;
+pub mod pattern;
 pub mod scene;
 pub mod solver;
 pub mod specimen;
+pub mod sweep;
 pub mod walls;
 
 pub mod output;

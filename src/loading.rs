@@ -36,8 +36,12 @@ pub struct CurveRow {
     pub stress_top: f64,
     /// Stress on the bottom platen, Pa.
     pub stress_bottom: f64,
+    /// Rock-matrix cracks so far, by kind.
     pub cracks_tensile: usize,
     pub cracks_shear: usize,
+    /// Joint-bond breaks so far, by kind.
+    pub cracks_joint_tensile: usize,
+    pub cracks_joint_shear: usize,
     /// Kinetic energy of the particles, J.
     pub kinetic_energy: f64,
     /// Elastic energy in the contact springs, J.
@@ -108,8 +112,7 @@ pub struct UcsTest {
     w0: f64,
     top: usize,
     bottom: usize,
-    tensile: usize,
-    shear: usize,
+    counts: [usize; 4],
     peak: f64,
     /// The stress of the last step, Pa.
     pub stress: f64,
@@ -140,8 +143,7 @@ impl UcsTest {
             w0,
             top,
             bottom,
-            tensile: 0,
-            shear: 0,
+            counts: [0; 4],
             peak: 0.0,
             stress: 0.0,
             stop: None,
@@ -178,10 +180,7 @@ impl UcsTest {
         let stress = 0.5 * (s_top + s_bottom);
         self.stress = stress;
         for b in solver.breaks() {
-            match b.kind {
-                CrackKind::Tensile => self.tensile += 1,
-                CrackKind::Shear => self.shear += 1,
-            }
+            self.counts[b.kind.index()] += 1;
             self.cracks.push(Crack::from_break(b, self.steps, stress));
         }
         let strain_axial = self.strain_axial();
@@ -198,8 +197,10 @@ impl UcsTest {
                 stress,
                 stress_top: s_top,
                 stress_bottom: s_bottom,
-                cracks_tensile: self.tensile,
-                cracks_shear: self.shear,
+                cracks_tensile: self.counts[CrackKind::Tensile.index()],
+                cracks_shear: self.counts[CrackKind::Shear.index()],
+                cracks_joint_tensile: self.counts[CrackKind::JointTensile.index()],
+                cracks_joint_shear: self.counts[CrackKind::JointShear.index()],
                 kinetic_energy: model.particles.kinetic_energy(),
                 strain_energy: model.strain_energy(),
             };

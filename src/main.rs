@@ -73,6 +73,15 @@ enum Command {
         #[arg(long, default_value_t = 8)]
         max_iterations: usize,
     },
+    /// Run every variant of the scene's `sweep` (in parallel, `sweep.parallel` at a time) into
+    /// DIR/NN_field=value/, skipping scenarios already complete there (a killed sweep resumes);
+    /// then write DIR/sweep.csv, DIR/sweep.png (UCS, CIS, E against the swept value, with the
+    /// paper's range) and DIR/failure_sheet.png (every failure pattern side by side).
+    Sweep {
+        scene: PathBuf,
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Time the solver on a bonded specimen under compression: particle-steps per second.
     Bench {
         /// Approximate particle count of the specimen (2:1 tall, Heishan material).
@@ -102,6 +111,8 @@ enum InputError {
     Target(String),
     #[error("--resume: {0}")]
     Resume(String),
+    #[error("{0}: the scene has no `sweep` to run")]
+    NoSweep(String),
 }
 
 fn main() {
@@ -131,6 +142,7 @@ fn main() {
             max_iterations,
         } => cmd_calibrate(scene, target, out, *tolerance, *max_iterations, cli.quiet),
         Command::Bench { particles, steps } => cmd_bench(*particles, *steps),
+        Command::Sweep { scene, out } => cmd_sweep(scene, out, cli.quiet),
         Command::Check { scene } => load_scene(scene).map(|s| {
             println!("{}: valid scene `{}`", scene.display(), s.name);
         }),
@@ -264,31 +276,6 @@ fn load_checkpoint(path: &Path, scene: &Scene) -> Result<job::Checkpoint, InputE
     Ok(cp)
 }
 
-fn write_run(dir: &Path, scene: &Scene, out: &job::JobOutcome, wall_s: f64) -> Result<PathBuf> {
-    let staging = Staging::new(dir)?;
-    output::write_curve(&staging.path("curve.csv"), &out.record.curve)?;
-    output::write_cracks(&staging.path("cracks.csv"), &out.record.cracks)?;
-    output::write_ae(&staging.path("ae.csv"), out)?;
-    let title = format!(
-        "{} — UCS {:.1} MPa, E {:.2} GPa",
-        scene.name,
-        out.results.ucs / MPA,
-        out.results.young_tangent / 1e9
-    );
-    rockdem::plot::curve_png(&staging.path("curve.png"), &title, out)?;
-    rockdem::plot::cracks_png(
-        &staging.path("cracks.png"),
-        &format!("{} — cracks at the end", scene.name),
-        out,
-    )?;
-    std::fs::write(staging.path("scene.ron"), scene.to_ron_string())?;
-    output::write_json(
-        &staging.path("summary.json"),
-        &output::summary(scene, out, wall_s),
-    )?;
-    staging.commit()
-}
-
 fn cmd_run(
     path: &Path,
     dir: &Path,
@@ -345,7 +332,7 @@ fn cmd_run(
     for w in &out.warnings {
         eprintln!("warning: {w}");
     }
-    let written = write_run(dir, &scene, &out, wall_s)?;
+    let written = output::write_run(dir, &scene, &out, wall_s)?;
     let r = &out.results;
     println!(
         "{}: UCS {:.1} MPa, E {:.2} GPa, ν {:.3}, CIS {}, CDS {}, cracks {} tensile / {} shear, {} particles, {} steps in {:.1} s ({:.2e} particle-steps/s)\nresults in {}",
@@ -458,7 +445,7 @@ fn cmd_calibrate(
         Some(out) if converged => out,
         _ => job::run(&calibrated, &mut Bar::new(quiet, "best iteration"))?,
     };
-    write_run(
+    output::write_run(
         &written.join("run"),
         &calibrated,
         &final_run,
@@ -485,6 +472,91 @@ fn cmd_calibrate(
             100.0 * tolerance
         );
     }
+    Ok(())
+}
+
+fn cmd_sweep(path: &Path, dir: &Path, quiet: bool) -> Result<()> {
+    use rayon::prelude::*;
+    let base = load_scene(path)?;
+    let file = path.display().to_string();
+    let Some(sweep) = base.sweep.clone() else {
+        return Err(InputError::NoSweep(file).into());
+    };
+    let scenarios = rockdem::sweep::scenarios(&base, &file).map_err(InputError::from)?;
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let complete = |s: &rockdem::sweep::Scenario| dir.join(&s.name).join("summary.json").exists();
+    let todo: Vec<_> = scenarios.iter().filter(|s| !complete(s)).collect();
+    eprintln!(
+        "{}: {} scenarios of {} = …, {} already complete in {}, {} at a time",
+        base.name,
+        scenarios.len(),
+        sweep.field,
+        scenarios.len() - todo.len(),
+        dir.display(),
+        sweep.parallel
+    );
+    let bar = if quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(scenarios.len() as u64)
+    };
+    bar.set_style(
+        ProgressStyle::with_template("{bar:40} {pos}/{len} scenarios [{elapsed_precise}, eta {eta}] {msg}")
+            .expect("valid template"),
+    );
+    bar.set_position((scenarios.len() - todo.len()) as u64);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(sweep.parallel)
+        .thread_name(|k| format!("scenario-{k}"))
+        .build()?;
+    let t0 = Instant::now();
+    let failures: Vec<String> = pool.install(|| {
+        todo.par_iter()
+            .filter_map(|s| {
+                let t = Instant::now();
+                let run = job::run(&s.scene, &mut job::Silent)
+                    .map_err(anyhow::Error::from)
+                    .and_then(|out| {
+                        output::write_run(&dir.join(&s.name), &s.scene, &out, t.elapsed().as_secs_f64())?;
+                        Ok(out)
+                    });
+                bar.inc(1);
+                match run {
+                    Ok(out) => {
+                        let r = &out.results;
+                        bar.println(format!(
+                            "{}: UCS {:.1} MPa, E {:.2} GPa, CIS {}, cracks {}/{} matrix, {}/{} joint ({:.0} s)",
+                            s.name,
+                            r.ucs / MPA,
+                            r.young_tangent / 1e9,
+                            r.cis.map(|v| format!("{:.1} MPa", v / MPA)).unwrap_or("-".into()),
+                            r.cracks_tensile,
+                            r.cracks_shear,
+                            r.cracks_joint_tensile,
+                            r.cracks_joint_shear,
+                            t.elapsed().as_secs_f64()
+                        ));
+                        None
+                    }
+                    Err(e) => Some(format!("{}: {e:#}", s.name)),
+                }
+            })
+            .collect()
+    });
+    bar.finish_and_clear();
+    if !failures.is_empty() {
+        anyhow::bail!("{} scenarios failed:\n{}", failures.len(), failures.join("\n"));
+    }
+    let rows = output::write_sweep_table(&dir.join("sweep.csv"), &sweep.field, &scenarios, dir)?;
+    output::write_sweep_pictures(dir, &base, &sweep, &scenarios, &rows)?;
+    println!(
+        "{} scenarios in {:.0} s; table {}, plots {} and {}",
+        scenarios.len(),
+        t0.elapsed().as_secs_f64(),
+        dir.join("sweep.csv").display(),
+        dir.join("sweep.png").display(),
+        dir.join("failure_sheet.png").display()
+    );
     Ok(())
 }
 

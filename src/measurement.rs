@@ -20,6 +20,7 @@
 //! against.
 
 use crate::ae::{rate_per_window, AeWindow};
+use crate::bonds::CrackKind;
 use crate::loading::{CurveRow, TestRecord};
 use crate::model::Model;
 use glam::{DMat2, DVec2};
@@ -43,6 +44,8 @@ pub struct CompressionResults {
     pub cds: Option<f64>,
     pub cracks_tensile: usize,
     pub cracks_shear: usize,
+    pub cracks_joint_tensile: usize,
+    pub cracks_joint_shear: usize,
     pub cracks_at_peak: usize,
     /// Stress at the pre-peak AE-rate maximum, Pa.
     pub ae_peak_stress_pre_peak: Option<f64>,
@@ -177,6 +180,7 @@ pub fn analyse(record: &TestRecord) -> CompressionResults {
         }
     }
 
+    let count = |kind| record.cracks.iter().filter(|c| c.kind == kind).count();
     CompressionResults {
         ucs,
         peak_step,
@@ -186,8 +190,10 @@ pub fn analyse(record: &TestRecord) -> CompressionResults {
         poisson,
         cis,
         cds,
-        cracks_tensile: curve.last().map(|r| r.cracks_tensile).unwrap_or(0),
-        cracks_shear: curve.last().map(|r| r.cracks_shear).unwrap_or(0),
+        cracks_tensile: count(CrackKind::Tensile),
+        cracks_shear: count(CrackKind::Shear),
+        cracks_joint_tensile: count(CrackKind::JointTensile),
+        cracks_joint_shear: count(CrackKind::JointShear),
         cracks_at_peak,
         ae_peak_stress_pre_peak,
         ae_peak_stress_overall,
@@ -239,6 +245,23 @@ pub fn average_stress(model: &Model, lo: DVec2, hi: DVec2) -> DMat2 {
         let (i, j) = (c.i as usize, c.j as usize);
         let t = crate::particles::perp(g.normal);
         let on_j = g.normal * fn_ + t * fs;
+        if inside(i) {
+            add(g.normal * g.arm_i, -on_j);
+        }
+        if inside(j) {
+            add(-g.normal * g.arm_j, on_j);
+        }
+    }
+    for c in &model.joint_contacts {
+        let (fn_, fs) = c.transmitted();
+        if fn_ == 0.0 && fs == 0.0 {
+            continue;
+        }
+        let (i, j) = (c.i as usize, c.j as usize);
+        let Some(g) = crate::contacts::Geometry::of(p.body[i].pos, p.radius[i], p.body[j].pos, p.radius[j]) else {
+            continue;
+        };
+        let on_j = c.normal * fn_ + crate::particles::perp(c.normal) * fs;
         if inside(i) {
             add(g.normal * g.arm_i, -on_j);
         }

@@ -7,6 +7,7 @@
 
 use crate::bonds::ContactBond;
 use crate::contacts::{Contact, Geometry, LinearLaw};
+use crate::joints::{Joint, JointContact, JointLaw};
 use crate::particles::Particles;
 use crate::walls::{Wall, WallRole};
 use glam::DVec2;
@@ -26,6 +27,11 @@ pub struct Model {
     pub wall_shear: Vec<[f64; MAX_WALLS]>,
     /// Contact law between grains.
     pub law: LinearLaw,
+    /// Joint segments (layered joints or a DFN); contacts across them follow `joint_law`.
+    pub joints: Vec<Joint>,
+    pub joint_law: Option<JointLaw>,
+    /// Contacts across joints, sorted by (i, j); disjoint from `contacts`.
+    pub joint_contacts: Vec<JointContact>,
     /// Local damping coefficient α.
     pub damping: f64,
     /// Time step, s.
@@ -45,6 +51,9 @@ impl Model {
             contacts: Vec::new(),
             wall_shear: vec![[0.0; MAX_WALLS]; n],
             law,
+            joints: Vec::new(),
+            joint_law: None,
+            joint_contacts: Vec::new(),
             damping,
             dt: 0.0,
             step: 0,
@@ -91,9 +100,10 @@ impl Model {
         Some((g, self.law.kn * g.overlap, self.contacts[k].shear_force))
     }
 
-    /// Number of intact bonds.
+    /// Number of intact bonds (grain contacts and joints).
     pub fn bond_count(&self) -> usize {
         self.contacts.iter().filter(|c| c.bond.is_some()).count()
+            + self.joint_contacts.iter().filter(|c| c.bonded).count()
     }
 
     /// Contacts that touch or are bonded, per particle, walls included.
@@ -104,6 +114,12 @@ impl Model {
             if self.is_active(k) {
                 count[self.contacts[k].i as usize] += 1;
                 count[self.contacts[k].j as usize] += 1;
+            }
+        }
+        for c in &self.joint_contacts {
+            if c.transmitted() != (0.0, 0.0) {
+                count[c.i as usize] += 1;
+                count[c.j as usize] += 1;
             }
         }
         for (i, c) in count.iter_mut().enumerate() {
@@ -122,6 +138,12 @@ impl Model {
         for k in 0..self.contacts.len() {
             if let Some((_, fn_, fs)) = self.contact_forces(k) {
                 e += 0.5 * fn_ * fn_ / self.law.kn + 0.5 * fs * fs / self.law.ks;
+            }
+        }
+        if let Some(law) = &self.joint_law {
+            for c in &self.joint_contacts {
+                let (fn_, fs) = c.transmitted();
+                e += 0.5 * fn_ * fn_ / (law.kn * c.area) + 0.5 * fs * fs / (law.ks * c.area);
             }
         }
         let p = &self.particles;

@@ -5,12 +5,90 @@
 //! `DIR` that looks complete — only the `.partial` folder, which the next run clears.
 
 use crate::ae::Crack;
+use crate::bonds::CrackKind;
+use crate::joints::Joint;
+use crate::pattern::{CrackMark, FailurePattern};
 use crate::job::JobOutcome;
 use crate::loading::CurveRow;
 use crate::scene::{Scene, MPA};
 use anyhow::{Context, Result};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
+
+/// Writes all outputs of one run into `dir`, atomically.
+pub fn write_run(dir: &Path, scene: &Scene, out: &JobOutcome, wall_s: f64) -> Result<PathBuf> {
+    let staging = Staging::new(dir)?;
+    write_curve(&staging.path("curve.csv"), &out.record.curve)?;
+    write_cracks(&staging.path("cracks.csv"), &out.record.cracks)?;
+    write_ae(&staging.path("ae.csv"), out)?;
+    write_joints(&staging.path("joints.csv"), &out.specimen.model.joints)?;
+    let title = format!(
+        "{} — UCS {:.1} MPa, E {:.2} GPa",
+        scene.name,
+        out.results.ucs / MPA,
+        out.results.young_tangent / 1e9
+    );
+    crate::plot::curve_png(&staging.path("curve.png"), &title, out)?;
+    let pattern = failure_pattern(out);
+    let p = &out.specimen.model.particles;
+    crate::plot::cracks_png(
+        &staging.path("cracks.png"),
+        &crate::plot::PatternView {
+            pattern: &pattern,
+            joints: &out.specimen.model.joints,
+            particles: Some((&p.body, &p.radius)),
+            mark: mean_radius(out),
+            title: format!("{} — cracks at the end", scene.name),
+        },
+    )?;
+    std::fs::write(staging.path("scene.ron"), scene.to_ron_string())?;
+    write_json(&staging.path("summary.json"), &summary(scene, out, wall_s))?;
+    staging.commit()
+}
+
+fn mean_radius(out: &JobOutcome) -> f64 {
+    let r = &out.specimen.model.particles.radius;
+    r.iter().sum::<f64>() / r.len().max(1) as f64
+}
+
+/// The failure pattern of a run: its cracks over the specimen's initial box.
+pub fn failure_pattern(out: &JobOutcome) -> FailurePattern {
+    let s = &out.specimen;
+    let (lo, hi) = s.model.extent();
+    let centre = 0.5 * (lo + hi);
+    let half = glam::DVec2::new(0.5 * s.width, 0.5 * s.height);
+    FailurePattern {
+        lo: centre - half,
+        hi: centre + half,
+        cracks: out
+            .record
+            .cracks
+            .iter()
+            .map(|c| CrackMark {
+                pos: c.pos,
+                angle_deg: c.angle_deg,
+                kind: c.kind,
+            })
+            .collect(),
+    }
+}
+
+/// `joints.csv`: set, x1_m, y1_m, x2_m, y2_m of every joint segment.
+pub fn write_joints(path: &Path, joints: &[Joint]) -> Result<()> {
+    let mut w = csv::Writer::from_path(path).with_context(|| format!("cannot write {}", path.display()))?;
+    w.write_record(["set", "x1_m", "y1_m", "x2_m", "y2_m"])?;
+    for j in joints {
+        w.write_record([
+            j.set.to_string(),
+            format!("{:.9e}", j.a.x),
+            format!("{:.9e}", j.a.y),
+            format!("{:.9e}", j.b.x),
+            format!("{:.9e}", j.b.y),
+        ])?;
+    }
+    w.flush()?;
+    Ok(())
+}
 
 /// A staging folder that becomes the output folder on `commit`.
 pub struct Staging {
@@ -68,11 +146,20 @@ pub struct Summary {
     pub peak_strain: f64,
     pub cracks_tensile: usize,
     pub cracks_shear: usize,
+    pub cracks_joint_tensile: usize,
+    pub cracks_joint_shear: usize,
+    /// Share of all cracks that are joint-bond breaks.
+    pub joint_crack_fraction: f64,
+    /// Crack-orientation histogram, 12 bins of 15° from 0°, normalised.
+    pub crack_rose: Vec<f64>,
     pub cracks_at_peak: usize,
     pub ae_peak_stress_pre_peak_mpa: Option<f64>,
     pub ae_peak_stress_overall_mpa: Option<f64>,
     pub particles: usize,
     pub bonds: usize,
+    pub joints: usize,
+    pub joint_contacts: usize,
+    pub joint_bonds: usize,
     pub floaters_removed: usize,
     pub porosity: f64,
     pub width_m: f64,
@@ -107,11 +194,18 @@ pub fn summary(scene: &Scene, out: &JobOutcome, wall_s: f64) -> Summary {
         peak_strain: r.peak_strain,
         cracks_tensile: r.cracks_tensile,
         cracks_shear: r.cracks_shear,
+        cracks_joint_tensile: r.cracks_joint_tensile,
+        cracks_joint_shear: r.cracks_joint_shear,
+        joint_crack_fraction: failure_pattern(out).joint_fraction(),
+        crack_rose: failure_pattern(out).rose(),
         cracks_at_peak: r.cracks_at_peak,
         ae_peak_stress_pre_peak_mpa: r.ae_peak_stress_pre_peak.map(|v| v / MPA),
         ae_peak_stress_overall_mpa: r.ae_peak_stress_overall.map(|v| v / MPA),
         particles: out.specimen.model.particles.len(),
         bonds: out.specimen.bonds,
+        joints: out.specimen.model.joints.len(),
+        joint_contacts: out.specimen.model.joint_contacts.len(),
+        joint_bonds: out.specimen.joint_bonds,
         floaters_removed: out.specimen.floaters_removed,
         porosity: out.specimen.porosity,
         width_m: out.specimen.width,
@@ -151,6 +245,8 @@ pub fn write_curve(path: &Path, curve: &[CurveRow]) -> Result<()> {
         "stress_mpa",
         "cracks_tensile",
         "cracks_shear",
+        "cracks_joint_tensile",
+        "cracks_joint_shear",
         "stress_top_mpa",
         "stress_bottom_mpa",
         "kinetic_energy_j",
@@ -165,6 +261,8 @@ pub fn write_curve(path: &Path, curve: &[CurveRow]) -> Result<()> {
             format!("{:.6}", r.stress / MPA),
             r.cracks_tensile.to_string(),
             r.cracks_shear.to_string(),
+            r.cracks_joint_tensile.to_string(),
+            r.cracks_joint_shear.to_string(),
             format!("{:.6}", r.stress_top / MPA),
             format!("{:.6}", r.stress_bottom / MPA),
             format!("{:.6e}", r.kinetic_energy),
@@ -210,4 +308,165 @@ pub fn write_ae(path: &Path, out: &JobOutcome) -> Result<()> {
     }
     w.flush()?;
     Ok(())
+}
+
+/// One row of a sweep table, read back from a scenario's summary.json.
+#[derive(Debug, Clone)]
+pub struct SweepRow {
+    pub value: f64,
+    pub summary: serde_json::Value,
+}
+
+impl SweepRow {
+    pub fn get(&self, key: &str) -> f64 {
+        self.summary.get(key).and_then(|v| v.as_f64()).unwrap_or(f64::NAN)
+    }
+}
+
+const SWEEP_COLUMNS: [&str; 11] = [
+    "ucs_mpa",
+    "young_gpa",
+    "cis_mpa",
+    "cds_mpa",
+    "poisson",
+    "cracks_tensile",
+    "cracks_shear",
+    "cracks_joint_tensile",
+    "cracks_joint_shear",
+    "joint_crack_fraction",
+    "particles",
+];
+
+/// `sweep.csv`: scenario, the swept field, then the results of each scenario.
+pub fn write_sweep_table(
+    path: &Path,
+    field: &str,
+    scenarios: &[crate::sweep::Scenario],
+    dir: &Path,
+) -> Result<Vec<SweepRow>> {
+    let mut rows = Vec::new();
+    for s in scenarios {
+        let file = dir.join(&s.name).join("summary.json");
+        let text = std::fs::read_to_string(&file).with_context(|| format!("cannot read {}", file.display()))?;
+        rows.push(SweepRow {
+            value: s.value,
+            summary: serde_json::from_str(&text).with_context(|| format!("{} is not valid JSON", file.display()))?,
+        });
+    }
+    let mut w = csv::Writer::from_path(path).with_context(|| format!("cannot write {}", path.display()))?;
+    let mut header = vec!["scenario".to_string(), field.to_string()];
+    header.extend(SWEEP_COLUMNS.iter().map(|c| c.to_string()));
+    w.write_record(&header)?;
+    for (s, r) in scenarios.iter().zip(&rows) {
+        let mut rec = vec![s.name.clone(), format!("{}", s.value)];
+        rec.extend(SWEEP_COLUMNS.iter().map(|c| match r.summary.get(*c) {
+            Some(serde_json::Value::Number(n)) => n.to_string(),
+            _ => String::new(),
+        }));
+        w.write_record(&rec)?;
+    }
+    w.flush()?;
+    Ok(rows)
+}
+
+/// Reads a run folder's failure pattern back (cracks.csv, joints.csv, summary.json).
+pub fn read_pattern(run: &Path) -> Result<(FailurePattern, Vec<Joint>, f64)> {
+    let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(run.join("summary.json"))?)?;
+    let num = |k: &str| summary.get(k).and_then(|v| v.as_f64()).unwrap_or(0.0);
+    let (w, h) = (num("width_m"), num("height_m"));
+    let mut cracks = Vec::new();
+    let mut r = csv::Reader::from_path(run.join("cracks.csv"))?;
+    for rec in r.records() {
+        let rec = rec?;
+        let kind = match &rec[3] {
+            "tensile" => CrackKind::Tensile,
+            "shear" => CrackKind::Shear,
+            "joint_tensile" => CrackKind::JointTensile,
+            _ => CrackKind::JointShear,
+        };
+        cracks.push(CrackMark {
+            pos: glam::DVec2::new(rec[1].parse()?, rec[2].parse()?),
+            angle_deg: rec[4].parse()?,
+            kind,
+        });
+    }
+    let mut joints = Vec::new();
+    let mut r = csv::Reader::from_path(run.join("joints.csv"))?;
+    for rec in r.records() {
+        let rec = rec?;
+        joints.push(Joint {
+            set: rec[0].parse()?,
+            a: glam::DVec2::new(rec[1].parse()?, rec[2].parse()?),
+            b: glam::DVec2::new(rec[3].parse()?, rec[4].parse()?),
+        });
+    }
+    // Genesis keeps the box at the origin, so the pattern's box is (0,0)–(w,h).
+    let pattern = FailurePattern {
+        lo: glam::DVec2::ZERO,
+        hi: glam::DVec2::new(w, h),
+        cracks,
+    };
+    let mark = 0.004 * w.max(h);
+    Ok((pattern, joints, mark))
+}
+
+/// `sweep.png` and `failure_sheet.png` of a finished sweep.
+pub fn write_sweep_pictures(
+    dir: &Path,
+    base: &Scene,
+    sweep: &crate::scene::SweepSpec,
+    scenarios: &[crate::sweep::Scenario],
+    rows: &[SweepRow],
+) -> Result<()> {
+    let x = |r: &SweepRow| r.value * sweep.plot_scale;
+    let reference = |name: &str| {
+        sweep
+            .reference
+            .iter()
+            .find(|(k, _, _)| k == name)
+            .map(|(_, lo, hi)| (*lo, *hi))
+    };
+    let series = |key: &'static str, name: &'static str, unit: &'static str| crate::plot::SweepSeries {
+        name,
+        unit,
+        points: rows.iter().map(|r| (x(r), r.get(key))).filter(|p| p.1.is_finite()).collect(),
+        reference: reference(key),
+    };
+    let label = sweep.label.clone().unwrap_or_else(|| sweep.field.clone());
+    crate::plot::sweep_png(
+        &dir.join("sweep.png"),
+        &format!("{}: UCS, CIS and E against {label}", base.name),
+        &label,
+        &[
+            series("ucs_mpa", "UCS", "MPa"),
+            series("cis_mpa", "CIS", "MPa"),
+            series("young_gpa", "E", "GPa"),
+        ],
+    )?;
+    let mut loaded = Vec::new();
+    for s in scenarios {
+        loaded.push((s, read_pattern(&dir.join(&s.name))?));
+    }
+    let views: Vec<crate::plot::PatternView> = loaded
+        .iter()
+        .zip(rows)
+        .map(|((_, (pattern, joints, mark)), r)| crate::plot::PatternView {
+            pattern,
+            joints,
+            particles: None,
+            mark: *mark,
+            title: format!(
+                "{label} = {}: UCS {:.1} MPa",
+                (x(r) * 1e4).round() / 1e4,
+                r.get("ucs_mpa")
+            ),
+        })
+        .collect();
+    let columns = if views.len() > 10 { views.len().div_ceil(2).min(10) } else { views.len() };
+    crate::plot::contact_sheet(
+        &dir.join("failure_sheet.png"),
+        &format!("{}: failure patterns (red/blue: matrix tensile/shear; orange/green: joint tensile/shear)", base.name),
+        &views,
+        columns,
+    )
 }

@@ -3,6 +3,10 @@
 
 use crate::bonds::CrackKind;
 use crate::job::JobOutcome;
+use crate::joints::Joint;
+use crate::particles::Body;
+use crate::pattern::FailurePattern;
+use plotters::coord::Shift;
 use crate::scene::MPA;
 use anyhow::{anyhow, Result};
 use plotters::prelude::*;
@@ -18,9 +22,6 @@ fn register_font() {
         let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
     });
 }
-
-const TENSILE: RGBColor = RGBColor(200, 30, 30);
-const SHEAR: RGBColor = RGBColor(30, 90, 210);
 
 fn err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
     anyhow!("plotting failed: {e:?}")
@@ -141,65 +142,193 @@ pub fn curve_png(path: &Path, title: &str, out: &JobOutcome) -> Result<()> {
     Ok(())
 }
 
-/// The failure pattern: the specimen outline and every crack as a segment across its bond,
-/// tensile red, shear blue.
-pub fn cracks_png(path: &Path, title: &str, out: &JobOutcome) -> Result<()> {
-    register_font();
-    let s = &out.specimen;
-    let (lo, hi) = s.model.extent();
-    let (w, h) = (hi.x - lo.x, hi.y - lo.y);
-    let px_h = 900u32;
-    let px_w = ((px_h as f64 * w / h) as u32 + 40).max(300);
-    let root = BitMapBackend::new(path, (px_w, px_h + 70)).into_drawing_area();
-    root.fill(&WHITE).map_err(err)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 18))
-        .margin(10)
+/// What a failure-pattern picture shows.
+pub struct PatternView<'a> {
+    pub pattern: &'a FailurePattern,
+    pub joints: &'a [Joint],
+    /// Particles drawn under the cracks (centres, radii), if any.
+    pub particles: Option<(&'a [Body], &'a [f64])>,
+    /// Half-length of a crack mark, m (about a mean radius).
+    pub mark: f64,
+    pub title: String,
+}
+
+/// Colour of each crack kind: matrix tensile red, matrix shear blue, joint tensile orange,
+/// joint shear green.
+pub fn crack_colour(kind: CrackKind) -> RGBColor {
+    match kind {
+        CrackKind::Tensile => RGBColor(200, 30, 30),
+        CrackKind::Shear => RGBColor(30, 90, 210),
+        CrackKind::JointTensile => RGBColor(240, 150, 0),
+        CrackKind::JointShear => RGBColor(20, 150, 60),
+    }
+}
+
+fn draw_pattern(area: &DrawingArea<BitMapBackend, Shift>, view: &PatternView, font: u32) -> Result<()> {
+    let (lo, hi) = (view.pattern.lo, view.pattern.hi);
+    let (_, px_h) = area.dim_in_pixel();
+    let mut chart = ChartBuilder::on(area)
+        .caption(&view.title, ("sans-serif", font))
+        .margin(8)
         .build_cartesian_2d(lo.x..hi.x, lo.y..hi.y)
         .map_err(err)?;
-    let p = &s.model.particles;
-    chart
-        .draw_series(p.body.iter().zip(&p.radius).map(|(b, r)| {
-            let px = (*r / h * px_h as f64).max(1.0) as i32;
-            Circle::new((b.pos.x, b.pos.y), px, RGBColor(225, 225, 225).filled())
-        }))
-        .map_err(err)?;
-    let r_mean = p.radius.iter().sum::<f64>() / p.len().max(1) as f64;
-    for (kind, color) in [(CrackKind::Tensile, TENSILE), (CrackKind::Shear, SHEAR)] {
+    let h = hi.y - lo.y;
+    let scale = px_h as f64 * 0.9 / h;
+    if let Some((bodies, radius)) = view.particles {
         chart
-            .draw_series(
-                out.record
-                    .cracks
-                    .iter()
-                    .filter(|c| c.kind == kind)
-                    .map(|c| {
-                        let a = c.angle_deg.to_radians();
-                        let d = glam::DVec2::new(a.cos(), a.sin()) * r_mean;
-                        PathElement::new(
-                            [
-                                (c.pos.x - d.x, c.pos.y - d.y),
-                                (c.pos.x + d.x, c.pos.y + d.y),
-                            ],
-                            color.stroke_width(2),
-                        )
-                    }),
-            )
-            .map_err(err)?
-            .label(format!(
-                "{} cracks: {}",
-                kind.name(),
-                out.record.cracks.iter().filter(|c| c.kind == kind).count()
-            ))
-            .legend(move |(x, y)| PathElement::new([(x, y), (x + 18, y)], color.stroke_width(3)));
+            .draw_series(bodies.iter().zip(radius).map(|(b, r)| {
+                let px = (*r * scale).max(1.0) as i32;
+                Circle::new((b.pos.x, b.pos.y), px, RGBColor(225, 225, 225).filled())
+            }))
+            .map_err(err)?;
     }
     chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
-        .background_style(WHITE.mix(0.9))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 14))
-        .draw()
+        .draw_series(std::iter::once(PathElement::new(
+            [(lo.x, lo.y), (hi.x, lo.y), (hi.x, hi.y), (lo.x, hi.y), (lo.x, lo.y)],
+            BLACK.stroke_width(1),
+        )))
         .map_err(err)?;
+    chart
+        .draw_series(view.joints.iter().map(|j| {
+            PathElement::new([(j.a.x, j.a.y), (j.b.x, j.b.y)], RGBColor(120, 160, 170).stroke_width(1))
+        }))
+        .map_err(err)?;
+    for kind in CrackKind::ALL {
+        let color = crack_colour(kind);
+        let count = view.pattern.cracks.iter().filter(|c| c.kind == kind).count();
+        if count == 0 {
+            continue;
+        }
+        chart
+            .draw_series(view.pattern.cracks.iter().filter(|c| c.kind == kind).map(|c| {
+                let a = c.angle_deg.to_radians();
+                let d = glam::DVec2::new(a.cos(), a.sin()) * view.mark;
+                PathElement::new(
+                    [(c.pos.x - d.x, c.pos.y - d.y), (c.pos.x + d.x, c.pos.y + d.y)],
+                    color.stroke_width(2),
+                )
+            }))
+            .map_err(err)?
+            .label(format!("{}: {count}", kind.name().replace('_', " ")))
+            .legend(move |(x, y)| PathElement::new([(x, y), (x + 18, y)], color.stroke_width(3)));
+    }
+    if !view.pattern.cracks.is_empty() {
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperLeft)
+            .background_style(WHITE.mix(0.9))
+            .border_style(BLACK)
+            .label_font(("sans-serif", font.saturating_sub(4).max(10)))
+            .draw()
+            .map_err(err)?;
+    }
+    Ok(())
+}
+
+/// One failure pattern as a PNG, 900 px high.
+pub fn cracks_png(path: &Path, view: &PatternView) -> Result<()> {
+    register_font();
+    let size = view.pattern.hi - view.pattern.lo;
+    let px_h = 900u32;
+    let px_w = ((px_h as f64 * size.x / size.y) as u32 + 40).max(320);
+    let root = BitMapBackend::new(path, (px_w, px_h + 60)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    draw_pattern(&root, view, 18)?;
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+/// Several failure patterns side by side with their labels, all at the same scale per panel (the
+/// paper's Fig. 6, 8, 13–15).
+pub fn contact_sheet(path: &Path, title: &str, views: &[PatternView], columns: usize) -> Result<()> {
+    register_font();
+    let columns = columns.max(1).min(views.len().max(1));
+    let rows = views.len().div_ceil(columns).max(1);
+    let size = views
+        .first()
+        .map(|v| v.pattern.hi - v.pattern.lo)
+        .unwrap_or(glam::DVec2::ONE);
+    let panel_h = 520u32;
+    let panel_w = ((panel_h as f64 * size.x / size.y) as u32 + 30).max(260);
+    let root = BitMapBackend::new(path, (panel_w * columns as u32, panel_h * rows as u32 + 50))
+        .into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let root = root.titled(title, ("sans-serif", 26)).map_err(err)?;
+    let panels = root.split_evenly((rows, columns));
+    for (panel, view) in panels.iter().zip(views) {
+        draw_pattern(panel, view, 15)?;
+    }
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+/// One observable of a sweep against the swept value.
+pub struct SweepSeries<'a> {
+    pub name: &'a str,
+    pub unit: &'a str,
+    pub points: Vec<(f64, f64)>,
+    /// The paper's reported range, drawn as a band.
+    pub reference: Option<(f64, f64)>,
+}
+
+/// Stacked panels, one per observable, against the swept value.
+pub fn sweep_png(path: &Path, title: &str, x_label: &str, series: &[SweepSeries]) -> Result<()> {
+    register_font();
+    let root = BitMapBackend::new(path, (1000, 300 * series.len() as u32 + 60)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let root = root.titled(title, ("sans-serif", 24)).map_err(err)?;
+    let panels = root.split_evenly((series.len().max(1), 1));
+    let xs: Vec<f64> = series.iter().flat_map(|s| s.points.iter().map(|p| p.0)).collect();
+    let (x_lo, x_hi) = xs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
+    let pad = ((x_hi - x_lo) * 0.03).max(1e-9);
+    for (panel, s) in panels.iter().zip(series) {
+        let mut y_hi = s.points.iter().map(|p| p.1).fold(0.0, f64::max);
+        if let Some((_, hi)) = s.reference {
+            y_hi = y_hi.max(hi);
+        }
+        let y_hi = (y_hi * 1.15).max(1e-9);
+        let mut chart = ChartBuilder::on(panel)
+            .margin(10)
+            .x_label_area_size(40)
+            .y_label_area_size(70)
+            .build_cartesian_2d(x_lo - pad..x_hi + pad, 0.0..y_hi)
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .x_desc(x_label)
+            .y_desc(format!("{} ({})", s.name, s.unit))
+            .label_style(("sans-serif", 15))
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()
+            .map_err(err)?;
+        if let Some((lo, hi)) = s.reference {
+            let band = RGBAColor(230, 140, 0, 0.18);
+            chart
+                .draw_series(std::iter::once(Rectangle::new(
+                    [(x_lo - pad, lo), (x_hi + pad, hi)],
+                    band.filled(),
+                )))
+                .map_err(err)?
+                .label(format!("seed paper: {lo} – {hi} {}", s.unit))
+                .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 16, y + 6)], band.filled()));
+        }
+        chart
+            .draw_series(LineSeries::new(s.points.iter().copied(), BLACK.stroke_width(2)))
+            .map_err(err)?
+            .label(format!("rockdem {}", s.name))
+            .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLACK.stroke_width(2)));
+        chart
+            .draw_series(s.points.iter().map(|&p| Circle::new(p, 4, BLACK.filled())))
+            .map_err(err)?;
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::LowerRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 14))
+            .draw()
+            .map_err(err)?;
+    }
     root.present().map_err(err)?;
     Ok(())
 }

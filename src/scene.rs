@@ -59,6 +59,123 @@ pub struct Scene {
     /// The laboratory test: which one, and how it is driven and stopped.
     #[serde(default)]
     pub loading: Loading,
+    /// Rock joints (smooth joints) in the specimen. Default: none.
+    #[serde(default)]
+    pub joints: JointsSpec,
+    /// Variants of this scene for `rockdem sweep`. Default None.
+    #[serde(default)]
+    pub sweep: Option<SweepSpec>,
+}
+
+/// Rock joints and the smooth-joint law (seed paper Table 2).
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct JointsSpec {
+    /// A set of parallel joints across the whole specimen. Default None.
+    pub layered: Option<LayeredSpec>,
+    /// Joint normal stiffness per unit area of the contact section, Pa/m. Default 3.83e13: Table
+    /// 2's 28e9, read as N/m per contact like Table 1's particle stiffness, over the mean section
+    /// 2·R̄·t = 7.3e-4 m² of the default 10,000-particle specimen (see docs/joints.md).
+    pub normal_stiffness_pa_per_m: f64,
+    /// Joint shear stiffness per unit area, Pa/m. Default 3.83e13 (Table 2: kn = ks).
+    pub shear_stiffness_pa_per_m: f64,
+    /// Friction coefficient of the joint faces. Default 0.5 (Table 2).
+    pub friction: f64,
+    /// Dilation angle of sliding, degrees. Default 0.
+    pub dilation_deg: f64,
+    /// Joint bond tensile strength σc, MPa. Default 5.0 (Table 2; K = 5 % of 100 MPa).
+    pub normal_strength_mpa: f64,
+    /// Joint bond cohesion c, MPa. Default 6.575 (Table 2; S = 5 % of 131.5 MPa).
+    pub shear_strength_mpa: f64,
+    /// Joint bond friction angle φb in τ > c + σ·tan φb, degrees. Default 0 (Table 2 gives none).
+    pub bond_friction_deg: f64,
+    /// K = S as a fraction: if set, the joint bond strengths are this fraction of the rock's mean
+    /// contact-bond strengths (Eqs. 1–2) and the two MPa values above are ignored. Default None.
+    pub strength_ratio: Option<f64>,
+}
+
+impl Default for JointsSpec {
+    fn default() -> Self {
+        Self {
+            layered: None,
+            normal_stiffness_pa_per_m: 3.83e13,
+            shear_stiffness_pa_per_m: 3.83e13,
+            friction: 0.5,
+            dilation_deg: 0.0,
+            normal_strength_mpa: 5.0,
+            shear_strength_mpa: 6.575,
+            bond_friction_deg: 0.0,
+            strength_ratio: None,
+        }
+    }
+}
+
+impl JointsSpec {
+    /// The joint bond strengths (tensile, cohesion) in MPa, with K = S applied.
+    pub fn strengths_mpa(&self, material: &Material) -> (f64, f64) {
+        match self.strength_ratio {
+            Some(k) => (k * material.bond_normal_mean_mpa, k * material.bond_shear_mean_mpa),
+            None => (self.normal_strength_mpa, self.shear_strength_mpa),
+        }
+    }
+}
+
+/// Parallel joints at one angle and spacing.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct LayeredSpec {
+    /// Inclination θ of the joint planes from the horizontal (the platens), degrees,
+    /// counter-clockwise: 0 = joints perpendicular to the load, 90 = parallel to it (the seed
+    /// paper's and Cho et al.'s θ). Default 45.
+    pub angle_deg: f64,
+    /// Perpendicular distance between joints, m. Default 0.01 (the paper's 10 mm).
+    pub spacing_m: f64,
+    /// Shift of the set along its normal from the specimen centre, m. Default 0 (a joint through
+    /// the centre).
+    pub offset_m: f64,
+}
+
+impl Default for LayeredSpec {
+    fn default() -> Self {
+        Self {
+            angle_deg: 45.0,
+            spacing_m: 0.01,
+            offset_m: 0.0,
+        }
+    }
+}
+
+/// A list of variants of the scene for `rockdem sweep`: one field, several values.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SweepSpec {
+    /// The field to vary, as a dotted path into the scene, e.g. `joints.strength_ratio` or
+    /// `joints.layered.angle_deg`.
+    pub field: String,
+    /// Its values, one scenario each.
+    pub values: Vec<f64>,
+    /// How to label the field on plots, e.g. "K = S (%)". Default: the field path.
+    #[serde(default)]
+    pub label: Option<String>,
+    /// Plot the field multiplied by this (e.g. 100 for a fraction shown in %). Default 1.
+    #[serde(default = "SweepSpec::default_scale")]
+    pub plot_scale: f64,
+    /// Scenarios run at the same time. Default 2 (the cores of this machine kind).
+    #[serde(default = "SweepSpec::default_parallel")]
+    pub parallel: usize,
+    /// Ranges reported by the paper, drawn on the plots: (observable, min, max), observable one
+    /// of `ucs_mpa`, `young_gpa`, `cis_mpa`. Default none.
+    #[serde(default)]
+    pub reference: Vec<(String, f64, f64)>,
+}
+
+impl SweepSpec {
+    fn default_scale() -> f64 {
+        1.0
+    }
+    fn default_parallel() -> usize {
+        2
+    }
 }
 
 impl Scene {
@@ -87,6 +204,11 @@ pub struct SpecimenSpec {
     pub isotropic_stress_mpa: f64,
     /// Particles with fewer contacts than this are removed before bonding. Default 3.
     pub min_contacts: usize,
+    /// Particle normal stiffness used while the packing is made, N/m; `None` takes the
+    /// material's. The packing depends on it (through the dynamics of genesis), not on the
+    /// strengths; calibration fixes it so that every iteration, and the calibrated scene, test
+    /// the same packing. Default None.
+    pub genesis_kn_n_per_m: Option<f64>,
 }
 
 impl Default for SpecimenSpec {
@@ -100,6 +222,7 @@ impl Default for SpecimenSpec {
             porosity: 0.1437,
             isotropic_stress_mpa: 0.1,
             min_contacts: 3,
+            genesis_kn_n_per_m: None,
         }
     }
 }
@@ -326,6 +449,9 @@ impl Scene {
             );
         }
         non_negative("specimen.isotropic_stress_mpa", s.isotropic_stress_mpa)?;
+        if let Some(k) = s.genesis_kn_n_per_m {
+            positive("specimen.genesis_kn_n_per_m", k)?;
+        }
         let m = &self.material;
         positive("material.density_kg_m3", m.density_kg_m3)?;
         positive("material.particle_kn_n_per_m", m.particle_kn_n_per_m)?;

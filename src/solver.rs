@@ -26,7 +26,8 @@
 //! test can say whether its step stayed below critical.
 
 use crate::bonds::CrackKind;
-use crate::contacts::{linear_contact_bond, Contact, ContactForce};
+use crate::contacts::{linear_contact_bond, Contact, ContactForce, Geometry};
+use crate::joints::{joint_between, smooth_joint, JointContact};
 use crate::model::{Model, MAX_WALLS};
 use crate::walls::wall_contact;
 use glam::DVec2;
@@ -83,6 +84,8 @@ pub struct Solver {
     adjacency: Vec<u32>,
     forces: Vec<ContactForce>,
     cracked: Vec<Option<CrackKind>>,
+    joint_forces: Vec<ContactForce>,
+    joint_cracked: Vec<Option<CrackKind>>,
     breaks: Vec<BondBreak>,
     wall_loads: [WallLoad; MAX_WALLS],
     stale: bool,
@@ -107,6 +110,8 @@ impl Solver {
             adjacency: Vec::new(),
             forces: Vec::new(),
             cracked: Vec::new(),
+            joint_forces: Vec::new(),
+            joint_cracked: Vec::new(),
             breaks: Vec::new(),
             wall_loads: [WallLoad::default(); MAX_WALLS],
             stale: true,
@@ -202,24 +207,56 @@ impl Solver {
                 broken
             })
             .sum();
+        let joint_broken: usize = match &model.joint_law {
+            Some(jlaw) => model
+                .joint_contacts
+                .par_chunks_mut(CONTACT_CHUNK)
+                .zip(self.joint_forces.par_chunks_mut(CONTACT_CHUNK))
+                .zip(self.joint_cracked.par_chunks_mut(CONTACT_CHUNK))
+                .map(|((contacts, forces), cracked)| {
+                    let mut broken = 0;
+                    for ((c, f), k) in contacts.iter_mut().zip(forces).zip(cracked) {
+                        let (i, j) = (c.i as usize, c.j as usize);
+                        let (force, crack) =
+                            smooth_joint(jlaw, &bodies[i], radius[i], &bodies[j], radius[j], c, dt);
+                        *f = force;
+                        *k = crack;
+                        broken += crack.is_some() as usize;
+                    }
+                    broken
+                })
+                .sum(),
+            None => 0,
+        };
         self.breaks.clear();
+        let record = |breaks: &mut Vec<BondBreak>, i: u32, j: u32, kind: CrackKind, normal: Option<DVec2>| {
+            let (a, b) = (i as usize, j as usize);
+            let pi = bodies[a].pos;
+            let d = bodies[b].pos - pi;
+            let dist = d.length();
+            let line = d / dist;
+            let overlap = radius[a] + radius[b] - dist;
+            breaks.push(BondBreak {
+                i,
+                j,
+                kind,
+                point: pi + line * (radius[a] - 0.5 * overlap),
+                normal: normal.unwrap_or(line),
+            });
+        };
         if broken > 0 {
             for (k, crack) in self.cracked.iter().enumerate() {
                 if let Some(kind) = crack {
                     let c = &model.contacts[k];
-                    let (i, j) = (c.i as usize, c.j as usize);
-                    let pi = bodies[i].pos;
-                    let d = bodies[j].pos - pi;
-                    let dist = d.length();
-                    let normal = d / dist;
-                    let overlap = radius[i] + radius[j] - dist;
-                    self.breaks.push(BondBreak {
-                        i: c.i,
-                        j: c.j,
-                        kind: *kind,
-                        point: pi + normal * (radius[i] - 0.5 * overlap),
-                        normal,
-                    });
+                    record(&mut self.breaks, c.i, c.j, *kind, None);
+                }
+            }
+        }
+        if joint_broken > 0 {
+            for (k, crack) in self.joint_cracked.iter().enumerate() {
+                if let Some(kind) = crack {
+                    let c = &model.joint_contacts[k];
+                    record(&mut self.breaks, c.i, c.j, *kind, Some(c.normal));
                 }
             }
         }
@@ -232,6 +269,7 @@ impl Solver {
         let p = &mut model.particles;
         let (radius, mass, inertia) = (&p.radius, &p.mass, &p.inertia);
         let forces = &self.forces;
+        let joint_forces = &self.joint_forces;
         let start = &self.adjacency_start;
         let adjacency = &self.adjacency;
         let ref_pos = &self.ref_pos;
@@ -251,7 +289,11 @@ impl Solver {
                     let mut f = DVec2::ZERO;
                     let mut m = 0.0;
                     for &e in &adjacency[start[idx] as usize..start[idx + 1] as usize] {
-                        let cf = &forces[(e >> 1) as usize];
+                        let cf = if e & 2 == 0 {
+                            &forces[(e >> 2) as usize]
+                        } else {
+                            &joint_forces[(e >> 2) as usize]
+                        };
                         if e & 1 == 0 {
                             f -= cf.on_j;
                             m += cf.moment_i;
@@ -302,16 +344,23 @@ impl Solver {
     fn rebuild(&mut self, model: &mut Model) {
         let n = model.particles.len();
         let fresh = find_pairs(&model.particles.body, &model.particles.radius, self.skin);
-        model.contacts = merge_history(&model.contacts, &fresh);
+        let (contacts, joint_contacts) = merge_history(model, &fresh);
+        model.contacts = contacts;
+        model.joint_contacts = joint_contacts;
         if model.wall_shear.len() != n {
             model.wall_shear.resize(n, [0.0; MAX_WALLS]);
         }
-        self.build_adjacency(n, &model.contacts);
+        self.build_adjacency(n, model);
         let m = model.contacts.len();
         self.forces.clear();
         self.forces.resize(m, ContactForce::default());
         self.cracked.clear();
         self.cracked.resize(m, None);
+        let mj = model.joint_contacts.len();
+        self.joint_forces.clear();
+        self.joint_forces.resize(mj, ContactForce::default());
+        self.joint_cracked.clear();
+        self.joint_cracked.resize(mj, None);
         self.ref_pos.clear();
         self.ref_pos
             .extend(model.particles.body.iter().map(|b| b.pos));
@@ -331,11 +380,22 @@ impl Solver {
         self.rebuilds += 1;
     }
 
-    fn build_adjacency(&mut self, n: usize, contacts: &[Contact]) {
+    /// The CSR list of each particle's contacts: entry = index << 2 | list << 1 | side, list 0 for
+    /// grain contacts and 1 for joint contacts, side 0 when the particle is the contact's i.
+    fn build_adjacency(&mut self, n: usize, model: &Model) {
+        let pairs = || {
+            let plain = model.contacts.iter().enumerate().map(|(k, c)| (k as u32, 0u32, c.i, c.j));
+            let joint = model
+                .joint_contacts
+                .iter()
+                .enumerate()
+                .map(|(k, c)| (k as u32, 2u32, c.i, c.j));
+            plain.chain(joint)
+        };
         let mut count = vec![0u32; n + 1];
-        for c in contacts {
-            count[c.i as usize + 1] += 1;
-            count[c.j as usize + 1] += 1;
+        for (_, _, i, j) in pairs() {
+            count[i as usize + 1] += 1;
+            count[j as usize + 1] += 1;
         }
         for k in 0..n {
             count[k + 1] += count[k];
@@ -343,12 +403,11 @@ impl Solver {
         let mut fill = count.clone();
         self.adjacency.clear();
         self.adjacency.resize(count[n] as usize, 0);
-        for (k, c) in contacts.iter().enumerate() {
-            let k = k as u32;
-            let (i, j) = (c.i as usize, c.j as usize);
-            self.adjacency[fill[i] as usize] = k << 1;
+        for (k, list, i, j) in pairs() {
+            let (i, j) = (i as usize, j as usize);
+            self.adjacency[fill[i] as usize] = (k << 2) | list;
             fill[i] += 1;
-            self.adjacency[fill[j] as usize] = (k << 1) | 1;
+            self.adjacency[fill[j] as usize] = (k << 2) | list | 1;
             fill[j] += 1;
         }
         self.adjacency_start = count;
@@ -430,40 +489,64 @@ pub fn find_pairs(bodies: &[crate::particles::Body], radius: &[f64], skin: f64) 
         .collect()
 }
 
-/// The new candidate list with the history of the old one carried over; bonded pairs that are no
-/// longer candidates are kept.
-fn merge_history(old: &[Contact], fresh: &[(u32, u32)]) -> Vec<Contact> {
-    let mut out = Vec::with_capacity(fresh.len() + 16);
+/// The new candidate lists (grain contacts, joint contacts) with the history of the old ones
+/// carried over. A pair keeps the list it was in; a new pair goes to the joint list when a joint
+/// crosses its centre line. Bonded pairs that are no longer candidates are kept.
+fn merge_history(model: &Model, fresh: &[(u32, u32)]) -> (Vec<Contact>, Vec<JointContact>) {
+    let old = &model.contacts;
+    let old_joint = &model.joint_contacts;
+    let mut plain = Vec::with_capacity(fresh.len() + 16);
+    let mut joint = Vec::with_capacity(old_joint.len() + 16);
     let (mut a, mut b) = (0, 0);
-    while a < old.len() || b < fresh.len() {
-        let key_old = old.get(a).map(|c| (c.i, c.j));
-        let key_new = fresh.get(b).copied();
-        match (key_old, key_new) {
-            (Some(ko), Some(kn)) if ko == kn => {
-                out.push(old[a]);
-                a += 1;
-                b += 1;
+    let p = &model.particles;
+    let classify = |i: u32, j: u32| -> Option<JointContact> {
+        if model.joints.is_empty() {
+            return None;
+        }
+        let (pi, pj) = (p.body[i as usize].pos, p.body[j as usize].pos);
+        let (k, normal) = joint_between(&model.joints, pi, pj)?;
+        let (ri, rj) = (p.radius[i as usize], p.radius[j as usize]);
+        let g = Geometry::of(pi, ri, pj, rj)?;
+        let area = crate::bonds::bond_section(ri, rj, p.thickness);
+        let kn = model.joint_law.map(|l| l.kn * area).unwrap_or(model.law.kn);
+        // Start from the normal force the ordinary contact would carry, resolved on the joint
+        // (with the joint's own stiffness for a gap, so a gap closes where it should).
+        let start = if g.overlap > 0.0 {
+            model.law.kn * g.overlap * g.normal.dot(normal)
+        } else {
+            kn * g.overlap * g.normal.dot(normal)
+        };
+        Some(JointContact::new(i, j, k, normal, area, start))
+    };
+    for &(i, j) in fresh {
+        let key = (i, j);
+        while a < old.len() && (old[a].i, old[a].j) < key {
+            if old[a].bond.is_some() {
+                plain.push(old[a]);
             }
-            (Some(ko), Some(kn)) if ko < kn => {
-                if old[a].bond.is_some() {
-                    out.push(old[a]);
-                }
-                a += 1;
+            a += 1;
+        }
+        while b < old_joint.len() && (old_joint[b].i, old_joint[b].j) < key {
+            if old_joint[b].bonded {
+                joint.push(old_joint[b]);
             }
-            (Some(_), None) => {
-                if old[a].bond.is_some() {
-                    out.push(old[a]);
-                }
-                a += 1;
-            }
-            (_, Some((i, j))) => {
-                out.push(Contact::new(i, j));
-                b += 1;
-            }
-            (None, None) => unreachable!(),
+            b += 1;
+        }
+        if a < old.len() && (old[a].i, old[a].j) == key {
+            plain.push(old[a]);
+            a += 1;
+        } else if b < old_joint.len() && (old_joint[b].i, old_joint[b].j) == key {
+            joint.push(old_joint[b]);
+            b += 1;
+        } else if let Some(jc) = classify(i, j) {
+            joint.push(jc);
+        } else {
+            plain.push(Contact::new(i, j));
         }
     }
-    out
+    plain.extend(old[a..].iter().filter(|c| c.bond.is_some()));
+    joint.extend(old_joint[b..].iter().filter(|c| c.bonded));
+    (plain, joint)
 }
 
 /// The critical time step of the current contact network, s.
@@ -484,6 +567,16 @@ pub fn critical_timestep(model: &Model) -> f64 {
                 k_rot[i] += law.ks * g.arm_i * g.arm_i;
                 k_rot[j] += law.ks * g.arm_j * g.arm_j;
             }
+        }
+    }
+    if let Some(jl) = &model.joint_law {
+        for c in &model.joint_contacts {
+            let (i, j) = (c.i as usize, c.j as usize);
+            let k = jl.kn.max(jl.ks) * c.area;
+            k_tran[i] += k;
+            k_tran[j] += k;
+            k_rot[i] += jl.ks * c.area * p.radius[i] * p.radius[i];
+            k_rot[j] += jl.ks * c.area * p.radius[j] * p.radius[j];
         }
     }
     for w in &model.walls {
@@ -514,6 +607,12 @@ mod tests {
 
     #[test]
     fn merge_keeps_history_of_surviving_pairs_and_bonded_ones() {
+        let mut p = crate::particles::Particles::new(1.0, 1.0);
+        for k in 0..6 {
+            p.push(DVec2::new(k as f64, 0.0), 0.4);
+        }
+        let law = crate::contacts::LinearLaw { kn: 1.0, ks: 1.0, friction: 0.5 };
+        let mut model = Model::new(p, law, 0.0);
         let mut a = Contact::new(0, 1);
         a.shear_force = 3.0;
         let mut b = Contact::new(0, 5);
@@ -522,10 +621,12 @@ mod tests {
             shear_strength_n: 1.0,
         });
         let c = Contact::new(2, 3);
-        let merged = merge_history(&[a, b, c], &[(0, 1), (1, 2)]);
+        model.contacts = vec![a, b, c];
+        let (merged, joints) = merge_history(&model, &[(0, 1), (1, 2)]);
+        assert!(joints.is_empty());
         assert_eq!(merged.len(), 3);
         assert_eq!(merged[0].shear_force, 3.0);
         assert_eq!((merged[1].i, merged[1].j), (0, 5));
         assert_eq!((merged[2].i, merged[2].j), (1, 2));
-    }
+}
 }

@@ -21,7 +21,8 @@ use crate::contacts::{series, LinearLaw};
 use crate::measurement::average_stress;
 use crate::model::{Model, MAX_WALLS};
 use crate::particles::Particles;
-use crate::scene::{Scene, MPA};
+use crate::joints::{layered, JointLaw};
+use crate::scene::{JointsSpec, Material, Scene, MPA};
 use crate::solver::{Solver, TimeStep};
 use crate::walls::{Servo, Wall, WallRole};
 use glam::DVec2;
@@ -45,8 +46,10 @@ pub struct Specimen {
     pub porosity: f64,
     /// Particles removed as floaters.
     pub floaters_removed: usize,
-    /// Bonds installed.
+    /// Contact bonds installed in the rock matrix.
     pub bonds: usize,
+    /// Joint contacts bonded.
+    pub joint_bonds: usize,
     /// Steps spent in genesis.
     pub genesis_steps: u64,
 }
@@ -118,13 +121,17 @@ pub fn build(scene: &Scene, progress: &mut dyn FnMut(GenesisStage)) -> (Specimen
     }
     let final_radius: Vec<f64> = radii.iter().map(|r| r * scale).collect();
 
-    let grain_law =
-        LinearLaw::between_equal_particles(mat.particle_kn_n_per_m, mat.particle_ks(), 0.0);
-    let wall_law = LinearLaw {
-        kn: series(mat.particle_kn_n_per_m, mat.wall_kn()),
-        ks: series(mat.particle_ks(), mat.wall_ks()),
+    // Genesis runs with the genesis stiffness (the material's unless the scene fixes another);
+    // the material's stiffness is switched in once the bonds are installed.
+    let genesis_kn = spec.genesis_kn_n_per_m.unwrap_or(mat.particle_kn_n_per_m);
+    let stiffness_scale = genesis_kn / mat.particle_kn_n_per_m;
+    let grain_law = LinearLaw::between_equal_particles(genesis_kn, genesis_kn / mat.kn_over_ks, 0.0);
+    let wall_law_of = |scale: f64| LinearLaw {
+        kn: series(mat.particle_kn_n_per_m, mat.wall_kn()) * scale,
+        ks: series(mat.particle_ks(), mat.wall_ks()) * scale,
         friction: 0.0,
     };
+    let wall_law = wall_law_of(stiffness_scale);
     let mut model = Model::new(particles, grain_law, scene.solver.local_damping);
     model.walls = vec![
         Wall::new(WallRole::BottomPlaten, DVec2::new(0.0, 0.0), wall_law),
@@ -168,6 +175,19 @@ pub fn build(scene: &Scene, progress: &mut dyn FnMut(GenesisStage)) -> (Specimen
     model.particles.reorder(&order);
     model.contacts.clear();
     model.wall_shear = vec![[0.0; MAX_WALLS]; model.particles.len()];
+    if let Some(layer) = &scene.joints.layered {
+        let (lo, hi) = box_corners(&model);
+        model.joints = layered(
+            lo,
+            hi,
+            layer.angle_deg.to_radians(),
+            layer.spacing_m,
+            layer.offset_m,
+        );
+    }
+    if !model.joints.is_empty() {
+        model.joint_law = Some(joint_law(&scene.joints, mat));
+    }
     solver.invalidate();
     solver.prepare(&mut model);
 
@@ -185,7 +205,24 @@ pub fn build(scene: &Scene, progress: &mut dyn FnMut(GenesisStage)) -> (Specimen
             shear_strength_n: shear.sample(&mut rng) * section,
         }
     });
-    model.law.friction = mat.friction;
+    let joint_bonds = model.joint_law.is_some_and(|l| l.tensile_strength > 0.0 || l.cohesion > 0.0);
+    let mut joints_bonded = 0;
+    if joint_bonds {
+        let p = &model.particles;
+        for c in &mut model.joint_contacts {
+            let (i, j) = (c.i as usize, c.j as usize);
+            let touching = crate::contacts::Geometry::of(p.body[i].pos, p.radius[i], p.body[j].pos, p.radius[j])
+                .is_some_and(|g| g.overlap >= 0.0);
+            if touching {
+                c.bonded = true;
+                joints_bonded += 1;
+            }
+        }
+    }
+    model.law = LinearLaw::between_equal_particles(mat.particle_kn_n_per_m, mat.particle_ks(), mat.friction);
+    for wall in &mut model.walls {
+        wall.law = wall_law_of(1.0);
+    }
 
     let left = model.wall(WallRole::Left).map(|w| w.point.x).unwrap_or(0.0);
     let right = model.wall(WallRole::Right).map(|w| w.point.x).unwrap_or(w);
@@ -235,6 +272,7 @@ pub fn build(scene: &Scene, progress: &mut dyn FnMut(GenesisStage)) -> (Specimen
             porosity,
             floaters_removed,
             bonds,
+            joint_bonds: joints_bonded,
             genesis_steps,
         },
         solver,
@@ -256,13 +294,7 @@ fn install_isotropic_stress(
     progress: &mut dyn FnMut(GenesisStage),
 ) {
     let t = model.particles.thickness;
-    let box_of = |m: &Model| {
-        let c = |r| m.wall(r).map(|w: &Wall| w.coordinate()).unwrap_or(0.0);
-        (
-            DVec2::new(c(WallRole::Left), c(WallRole::BottomPlaten)),
-            DVec2::new(c(WallRole::Right), c(WallRole::TopPlaten)),
-        )
-    };
+    let box_of = box_corners;
     let tolerance = SERVO_TOLERANCE * sigma0.max(1.0);
     let mut last: Option<(f64, f64)> = None; // (cumulative radius factor, mean stress)
     let mut factor = 1.0;
@@ -357,6 +389,29 @@ fn settle(model: &mut Model, solver: &mut Solver, ratio: f64, max_steps: u64) {
         if steps >= 200 && model.particles.kinetic_energy() <= ratio * model.strain_energy() {
             break;
         }
+    }
+}
+
+/// The corners of the genesis box (the four walls), m.
+fn box_corners(model: &Model) -> (DVec2, DVec2) {
+    let c = |r| model.wall(r).map(|w: &Wall| w.coordinate()).unwrap_or(0.0);
+    (
+        DVec2::new(c(WallRole::Left), c(WallRole::BottomPlaten)),
+        DVec2::new(c(WallRole::Right), c(WallRole::TopPlaten)),
+    )
+}
+
+/// The smooth-joint law of a scene's joints, SI units.
+pub fn joint_law(spec: &JointsSpec, material: &Material) -> JointLaw {
+    let (tensile, cohesion) = spec.strengths_mpa(material);
+    JointLaw {
+        kn: spec.normal_stiffness_pa_per_m,
+        ks: spec.shear_stiffness_pa_per_m,
+        friction: spec.friction,
+        tan_dilation: spec.dilation_deg.to_radians().tan(),
+        tensile_strength: tensile * MPA,
+        cohesion: cohesion * MPA,
+        tan_bond_friction: spec.bond_friction_deg.to_radians().tan(),
     }
 }
 
