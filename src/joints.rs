@@ -266,7 +266,13 @@ mod tests {
         for j in &joints {
             assert!((j.a.x - 0.0).abs() < 1e-12 && (j.b.x - 0.05).abs() < 1e-12);
         }
-        let inclined = layered(DVec2::ZERO, DVec2::new(0.05, 0.1), 45f64.to_radians(), 0.01, 0.0);
+        let inclined = layered(
+            DVec2::ZERO,
+            DVec2::new(0.05, 0.1),
+            45f64.to_radians(),
+            0.01,
+            0.0,
+        );
         for j in &inclined {
             let d = (j.b - j.a).normalize();
             assert!((d.y / d.x - 1.0).abs() < 1e-9);

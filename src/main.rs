@@ -501,8 +501,10 @@ fn cmd_sweep(path: &Path, dir: &Path, quiet: bool) -> Result<()> {
         ProgressBar::new(scenarios.len() as u64)
     };
     bar.set_style(
-        ProgressStyle::with_template("{bar:40} {pos}/{len} scenarios [{elapsed_precise}, eta {eta}] {msg}")
-            .expect("valid template"),
+        ProgressStyle::with_template(
+            "{bar:40} {pos}/{len} scenarios [{elapsed_precise}, eta {eta}] {msg}",
+        )
+        .expect("valid template"),
     );
     bar.set_position((scenarios.len() - todo.len()) as u64);
     let pool = rayon::ThreadPoolBuilder::new()
@@ -545,7 +547,11 @@ fn cmd_sweep(path: &Path, dir: &Path, quiet: bool) -> Result<()> {
     });
     bar.finish_and_clear();
     if !failures.is_empty() {
-        anyhow::bail!("{} scenarios failed:\n{}", failures.len(), failures.join("\n"));
+        anyhow::bail!(
+            "{} scenarios failed:\n{}",
+            failures.len(),
+            failures.join("\n")
+        );
     }
     let rows = output::write_sweep_table(&dir.join("sweep.csv"), &sweep.field, &scenarios, dir)?;
     output::write_sweep_pictures(dir, &base, &sweep, &scenarios, &rows)?;

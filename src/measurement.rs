@@ -258,7 +258,9 @@ pub fn average_stress(model: &Model, lo: DVec2, hi: DVec2) -> DMat2 {
             continue;
         }
         let (i, j) = (c.i as usize, c.j as usize);
-        let Some(g) = crate::contacts::Geometry::of(p.body[i].pos, p.radius[i], p.body[j].pos, p.radius[j]) else {
+        let Some(g) =
+            crate::contacts::Geometry::of(p.body[i].pos, p.radius[i], p.body[j].pos, p.radius[j])
+        else {
             continue;
         };
         let on_j = c.normal * fn_ + crate::particles::perp(c.normal) * fs;

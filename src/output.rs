@@ -6,10 +6,10 @@
 
 use crate::ae::Crack;
 use crate::bonds::CrackKind;
-use crate::joints::Joint;
-use crate::pattern::{CrackMark, FailurePattern};
 use crate::job::JobOutcome;
+use crate::joints::Joint;
 use crate::loading::CurveRow;
+use crate::pattern::{CrackMark, FailurePattern};
 use crate::scene::{Scene, MPA};
 use anyhow::{Context, Result};
 use serde::Serialize;
@@ -75,7 +75,8 @@ pub fn failure_pattern(out: &JobOutcome) -> FailurePattern {
 
 /// `joints.csv`: set, x1_m, y1_m, x2_m, y2_m of every joint segment.
 pub fn write_joints(path: &Path, joints: &[Joint]) -> Result<()> {
-    let mut w = csv::Writer::from_path(path).with_context(|| format!("cannot write {}", path.display()))?;
+    let mut w =
+        csv::Writer::from_path(path).with_context(|| format!("cannot write {}", path.display()))?;
     w.write_record(["set", "x1_m", "y1_m", "x2_m", "y2_m"])?;
     for j in joints {
         w.write_record([
@@ -319,7 +320,10 @@ pub struct SweepRow {
 
 impl SweepRow {
     pub fn get(&self, key: &str) -> f64 {
-        self.summary.get(key).and_then(|v| v.as_f64()).unwrap_or(f64::NAN)
+        self.summary
+            .get(key)
+            .and_then(|v| v.as_f64())
+            .unwrap_or(f64::NAN)
     }
 }
 
@@ -347,13 +351,16 @@ pub fn write_sweep_table(
     let mut rows = Vec::new();
     for s in scenarios {
         let file = dir.join(&s.name).join("summary.json");
-        let text = std::fs::read_to_string(&file).with_context(|| format!("cannot read {}", file.display()))?;
+        let text = std::fs::read_to_string(&file)
+            .with_context(|| format!("cannot read {}", file.display()))?;
         rows.push(SweepRow {
             value: s.value,
-            summary: serde_json::from_str(&text).with_context(|| format!("{} is not valid JSON", file.display()))?,
+            summary: serde_json::from_str(&text)
+                .with_context(|| format!("{} is not valid JSON", file.display()))?,
         });
     }
-    let mut w = csv::Writer::from_path(path).with_context(|| format!("cannot write {}", path.display()))?;
+    let mut w =
+        csv::Writer::from_path(path).with_context(|| format!("cannot write {}", path.display()))?;
     let mut header = vec!["scenario".to_string(), field.to_string()];
     header.extend(SWEEP_COLUMNS.iter().map(|c| c.to_string()));
     w.write_record(&header)?;
@@ -371,7 +378,8 @@ pub fn write_sweep_table(
 
 /// Reads a run folder's failure pattern back (cracks.csv, joints.csv, summary.json).
 pub fn read_pattern(run: &Path) -> Result<(FailurePattern, Vec<Joint>, f64)> {
-    let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(run.join("summary.json"))?)?;
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(run.join("summary.json"))?)?;
     let num = |k: &str| summary.get(k).and_then(|v| v.as_f64()).unwrap_or(0.0);
     let (w, h) = (num("width_m"), num("height_m"));
     let mut cracks = Vec::new();
@@ -426,12 +434,17 @@ pub fn write_sweep_pictures(
             .find(|(k, _, _)| k == name)
             .map(|(_, lo, hi)| (*lo, *hi))
     };
-    let series = |key: &'static str, name: &'static str, unit: &'static str| crate::plot::SweepSeries {
-        name,
-        unit,
-        points: rows.iter().map(|r| (x(r), r.get(key))).filter(|p| p.1.is_finite()).collect(),
-        reference: reference(key),
-    };
+    let series =
+        |key: &'static str, name: &'static str, unit: &'static str| crate::plot::SweepSeries {
+            name,
+            unit,
+            points: rows
+                .iter()
+                .map(|r| (x(r), r.get(key)))
+                .filter(|p| p.1.is_finite())
+                .collect(),
+            reference: reference(key),
+        };
     let label = sweep.label.clone().unwrap_or_else(|| sweep.field.clone());
     crate::plot::sweep_png(
         &dir.join("sweep.png"),
@@ -450,19 +463,25 @@ pub fn write_sweep_pictures(
     let views: Vec<crate::plot::PatternView> = loaded
         .iter()
         .zip(rows)
-        .map(|((_, (pattern, joints, mark)), r)| crate::plot::PatternView {
-            pattern,
-            joints,
-            particles: None,
-            mark: *mark,
-            title: format!(
-                "{label} = {}: UCS {:.1} MPa",
-                (x(r) * 1e4).round() / 1e4,
-                r.get("ucs_mpa")
-            ),
-        })
+        .map(
+            |((_, (pattern, joints, mark)), r)| crate::plot::PatternView {
+                pattern,
+                joints,
+                particles: None,
+                mark: *mark,
+                title: format!(
+                    "{label} = {}: UCS {:.1} MPa",
+                    (x(r) * 1e4).round() / 1e4,
+                    r.get("ucs_mpa")
+                ),
+            },
+        )
         .collect();
-    let columns = if views.len() > 10 { views.len().div_ceil(2).min(10) } else { views.len() };
+    let columns = if views.len() > 10 {
+        views.len().div_ceil(2).min(10)
+    } else {
+        views.len()
+    };
     crate::plot::contact_sheet(
         &dir.join("failure_sheet.png"),
         &format!("{}: failure patterns (red/blue: matrix tensile/shear; orange/green: joint tensile/shear)", base.name),

@@ -57,7 +57,8 @@ impl FailurePattern {
     /// Grid of the density map: (columns, rows).
     pub fn map_shape(&self) -> (usize, usize) {
         let size = self.hi - self.lo;
-        let rows = ((MAP_COLUMNS as f64 * size.y / size.x).round() as usize).clamp(1, 4 * MAP_COLUMNS);
+        let rows =
+            ((MAP_COLUMNS as f64 * size.y / size.x).round() as usize).clamp(1, 4 * MAP_COLUMNS);
         (MAP_COLUMNS, rows)
     }
 

@@ -6,9 +6,9 @@ use crate::job::JobOutcome;
 use crate::joints::Joint;
 use crate::particles::Body;
 use crate::pattern::FailurePattern;
-use plotters::coord::Shift;
 use crate::scene::MPA;
 use anyhow::{anyhow, Result};
+use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 use std::path::Path;
@@ -164,7 +164,11 @@ pub fn crack_colour(kind: CrackKind) -> RGBColor {
     }
 }
 
-fn draw_pattern(area: &DrawingArea<BitMapBackend, Shift>, view: &PatternView, font: u32) -> Result<()> {
+fn draw_pattern(
+    area: &DrawingArea<BitMapBackend, Shift>,
+    view: &PatternView,
+    font: u32,
+) -> Result<()> {
     let (lo, hi) = (view.pattern.lo, view.pattern.hi);
     let (_, px_h) = area.dim_in_pixel();
     let mut chart = ChartBuilder::on(area)
@@ -184,30 +188,53 @@ fn draw_pattern(area: &DrawingArea<BitMapBackend, Shift>, view: &PatternView, fo
     }
     chart
         .draw_series(std::iter::once(PathElement::new(
-            [(lo.x, lo.y), (hi.x, lo.y), (hi.x, hi.y), (lo.x, hi.y), (lo.x, lo.y)],
+            [
+                (lo.x, lo.y),
+                (hi.x, lo.y),
+                (hi.x, hi.y),
+                (lo.x, hi.y),
+                (lo.x, lo.y),
+            ],
             BLACK.stroke_width(1),
         )))
         .map_err(err)?;
     chart
         .draw_series(view.joints.iter().map(|j| {
-            PathElement::new([(j.a.x, j.a.y), (j.b.x, j.b.y)], RGBColor(120, 160, 170).stroke_width(1))
+            PathElement::new(
+                [(j.a.x, j.a.y), (j.b.x, j.b.y)],
+                RGBColor(120, 160, 170).stroke_width(1),
+            )
         }))
         .map_err(err)?;
     for kind in CrackKind::ALL {
         let color = crack_colour(kind);
-        let count = view.pattern.cracks.iter().filter(|c| c.kind == kind).count();
+        let count = view
+            .pattern
+            .cracks
+            .iter()
+            .filter(|c| c.kind == kind)
+            .count();
         if count == 0 {
             continue;
         }
         chart
-            .draw_series(view.pattern.cracks.iter().filter(|c| c.kind == kind).map(|c| {
-                let a = c.angle_deg.to_radians();
-                let d = glam::DVec2::new(a.cos(), a.sin()) * view.mark;
-                PathElement::new(
-                    [(c.pos.x - d.x, c.pos.y - d.y), (c.pos.x + d.x, c.pos.y + d.y)],
-                    color.stroke_width(2),
-                )
-            }))
+            .draw_series(
+                view.pattern
+                    .cracks
+                    .iter()
+                    .filter(|c| c.kind == kind)
+                    .map(|c| {
+                        let a = c.angle_deg.to_radians();
+                        let d = glam::DVec2::new(a.cos(), a.sin()) * view.mark;
+                        PathElement::new(
+                            [
+                                (c.pos.x - d.x, c.pos.y - d.y),
+                                (c.pos.x + d.x, c.pos.y + d.y),
+                            ],
+                            color.stroke_width(2),
+                        )
+                    }),
+            )
             .map_err(err)?
             .label(format!("{}: {count}", kind.name().replace('_', " ")))
             .legend(move |(x, y)| PathElement::new([(x, y), (x + 18, y)], color.stroke_width(3)));
@@ -240,7 +267,12 @@ pub fn cracks_png(path: &Path, view: &PatternView) -> Result<()> {
 
 /// Several failure patterns side by side with their labels, all at the same scale per panel (the
 /// paper's Fig. 6, 8, 13–15).
-pub fn contact_sheet(path: &Path, title: &str, views: &[PatternView], columns: usize) -> Result<()> {
+pub fn contact_sheet(
+    path: &Path,
+    title: &str,
+    views: &[PatternView],
+    columns: usize,
+) -> Result<()> {
     register_font();
     let columns = columns.max(1).min(views.len().max(1));
     let rows = views.len().div_ceil(columns).max(1);
@@ -253,7 +285,10 @@ pub fn contact_sheet(path: &Path, title: &str, views: &[PatternView], columns: u
     let root = BitMapBackend::new(path, (panel_w * columns as u32, panel_h * rows as u32 + 50))
         .into_drawing_area();
     root.fill(&WHITE).map_err(err)?;
-    let root = root.titled(title, ("sans-serif", 26)).map_err(err)?;
+    // A title that fits the sheet's width (DejaVu Sans averages ~0.55 em per character).
+    let width = panel_w * columns as u32;
+    let font = ((width as f64 / (0.55 * title.chars().count() as f64)) as u32).clamp(10, 26);
+    let root = root.titled(title, ("sans-serif", font)).map_err(err)?;
     let panels = root.split_evenly((rows, columns));
     for (panel, view) in panels.iter().zip(views) {
         draw_pattern(panel, view, 15)?;
@@ -278,8 +313,15 @@ pub fn sweep_png(path: &Path, title: &str, x_label: &str, series: &[SweepSeries]
     root.fill(&WHITE).map_err(err)?;
     let root = root.titled(title, ("sans-serif", 24)).map_err(err)?;
     let panels = root.split_evenly((series.len().max(1), 1));
-    let xs: Vec<f64> = series.iter().flat_map(|s| s.points.iter().map(|p| p.0)).collect();
-    let (x_lo, x_hi) = xs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
+    let xs: Vec<f64> = series
+        .iter()
+        .flat_map(|s| s.points.iter().map(|p| p.0))
+        .collect();
+    let (x_lo, x_hi) = xs
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+            (a.min(x), b.max(x))
+        });
     let pad = ((x_hi - x_lo) * 0.03).max(1e-9);
     for (panel, s) in panels.iter().zip(series) {
         let mut y_hi = s.points.iter().map(|p| p.1).fold(0.0, f64::max);
@@ -313,7 +355,10 @@ pub fn sweep_png(path: &Path, title: &str, x_label: &str, series: &[SweepSeries]
                 .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 16, y + 6)], band.filled()));
         }
         chart
-            .draw_series(LineSeries::new(s.points.iter().copied(), BLACK.stroke_width(2)))
+            .draw_series(LineSeries::new(
+                s.points.iter().copied(),
+                BLACK.stroke_width(2),
+            ))
             .map_err(err)?
             .label(format!("rockdem {}", s.name))
             .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLACK.stroke_width(2)));

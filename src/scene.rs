@@ -114,7 +114,10 @@ impl JointsSpec {
     /// The joint bond strengths (tensile, cohesion) in MPa, with K = S applied.
     pub fn strengths_mpa(&self, material: &Material) -> (f64, f64) {
         match self.strength_ratio {
-            Some(k) => (k * material.bond_normal_mean_mpa, k * material.bond_shear_mean_mpa),
+            Some(k) => (
+                k * material.bond_normal_mean_mpa,
+                k * material.bond_shear_mean_mpa,
+            ),
             None => (self.normal_strength_mpa, self.shear_strength_mpa),
         }
     }

@@ -229,7 +229,11 @@ impl Solver {
             None => 0,
         };
         self.breaks.clear();
-        let record = |breaks: &mut Vec<BondBreak>, i: u32, j: u32, kind: CrackKind, normal: Option<DVec2>| {
+        let record = |breaks: &mut Vec<BondBreak>,
+                      i: u32,
+                      j: u32,
+                      kind: CrackKind,
+                      normal: Option<DVec2>| {
             let (a, b) = (i as usize, j as usize);
             let pi = bodies[a].pos;
             let d = bodies[b].pos - pi;
@@ -384,7 +388,11 @@ impl Solver {
     /// grain contacts and 1 for joint contacts, side 0 when the particle is the contact's i.
     fn build_adjacency(&mut self, n: usize, model: &Model) {
         let pairs = || {
-            let plain = model.contacts.iter().enumerate().map(|(k, c)| (k as u32, 0u32, c.i, c.j));
+            let plain = model
+                .contacts
+                .iter()
+                .enumerate()
+                .map(|(k, c)| (k as u32, 0u32, c.i, c.j));
             let joint = model
                 .joint_contacts
                 .iter()
@@ -611,7 +619,11 @@ mod tests {
         for k in 0..6 {
             p.push(DVec2::new(k as f64, 0.0), 0.4);
         }
-        let law = crate::contacts::LinearLaw { kn: 1.0, ks: 1.0, friction: 0.5 };
+        let law = crate::contacts::LinearLaw {
+            kn: 1.0,
+            ks: 1.0,
+            friction: 0.5,
+        };
         let mut model = Model::new(p, law, 0.0);
         let mut a = Contact::new(0, 1);
         a.shear_force = 3.0;
@@ -628,5 +640,5 @@ mod tests {
         assert_eq!(merged[0].shear_force, 3.0);
         assert_eq!((merged[1].i, merged[1].j), (0, 5));
         assert_eq!((merged[2].i, merged[2].j), (1, 2));
-}
+    }
 }

@@ -18,10 +18,10 @@
 
 use crate::bonds::{bond_section, ContactBond, StrengthDistribution};
 use crate::contacts::{series, LinearLaw};
+use crate::joints::{layered, JointLaw};
 use crate::measurement::average_stress;
 use crate::model::{Model, MAX_WALLS};
 use crate::particles::Particles;
-use crate::joints::{layered, JointLaw};
 use crate::scene::{JointsSpec, Material, Scene, MPA};
 use crate::solver::{Solver, TimeStep};
 use crate::walls::{Servo, Wall, WallRole};
@@ -125,7 +125,8 @@ pub fn build(scene: &Scene, progress: &mut dyn FnMut(GenesisStage)) -> (Specimen
     // the material's stiffness is switched in once the bonds are installed.
     let genesis_kn = spec.genesis_kn_n_per_m.unwrap_or(mat.particle_kn_n_per_m);
     let stiffness_scale = genesis_kn / mat.particle_kn_n_per_m;
-    let grain_law = LinearLaw::between_equal_particles(genesis_kn, genesis_kn / mat.kn_over_ks, 0.0);
+    let grain_law =
+        LinearLaw::between_equal_particles(genesis_kn, genesis_kn / mat.kn_over_ks, 0.0);
     let wall_law_of = |scale: f64| LinearLaw {
         kn: series(mat.particle_kn_n_per_m, mat.wall_kn()) * scale,
         ks: series(mat.particle_ks(), mat.wall_ks()) * scale,
@@ -205,21 +206,32 @@ pub fn build(scene: &Scene, progress: &mut dyn FnMut(GenesisStage)) -> (Specimen
             shear_strength_n: shear.sample(&mut rng) * section,
         }
     });
-    let joint_bonds = model.joint_law.is_some_and(|l| l.tensile_strength > 0.0 || l.cohesion > 0.0);
+    let joint_bonds = model
+        .joint_law
+        .is_some_and(|l| l.tensile_strength > 0.0 || l.cohesion > 0.0);
     let mut joints_bonded = 0;
     if joint_bonds {
         let p = &model.particles;
         for c in &mut model.joint_contacts {
             let (i, j) = (c.i as usize, c.j as usize);
-            let touching = crate::contacts::Geometry::of(p.body[i].pos, p.radius[i], p.body[j].pos, p.radius[j])
-                .is_some_and(|g| g.overlap >= 0.0);
+            let touching = crate::contacts::Geometry::of(
+                p.body[i].pos,
+                p.radius[i],
+                p.body[j].pos,
+                p.radius[j],
+            )
+            .is_some_and(|g| g.overlap >= 0.0);
             if touching {
                 c.bonded = true;
                 joints_bonded += 1;
             }
         }
     }
-    model.law = LinearLaw::between_equal_particles(mat.particle_kn_n_per_m, mat.particle_ks(), mat.friction);
+    model.law = LinearLaw::between_equal_particles(
+        mat.particle_kn_n_per_m,
+        mat.particle_ks(),
+        mat.friction,
+    );
     for wall in &mut model.walls {
         wall.law = wall_law_of(1.0);
     }

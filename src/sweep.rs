@@ -31,10 +31,16 @@ pub fn with_field(scene: &Scene, field: &str, value: f64, file: &str) -> Result<
     let parts: Vec<&str> = field.split('.').collect();
     for (k, part) in parts.iter().enumerate() {
         let Value::Object(map) = node else {
-            return Err(invalid(format!("`{}` is not a group of fields", parts[..k].join("."))));
+            return Err(invalid(format!(
+                "`{}` is not a group of fields",
+                parts[..k].join(".")
+            )));
         };
         let Some(next) = map.get_mut(*part) else {
-            return Err(invalid(format!("the scene has no field `{}`", parts[..=k].join("."))));
+            return Err(invalid(format!(
+                "the scene has no field `{}`",
+                parts[..=k].join(".")
+            )));
         };
         node = next;
     }
@@ -88,7 +94,10 @@ mod tests {
         let s = with_field(&base, "joints.strength_ratio", 0.05, "t.ron").unwrap();
         assert_eq!(s.joints.strength_ratio, Some(0.05));
         let e = with_field(&base, "joints.strenght_ratio", 0.05, "t.ron").unwrap_err();
-        assert!(e.to_string().contains("no field `joints.strenght_ratio`"), "{e}");
+        assert!(
+            e.to_string().contains("no field `joints.strenght_ratio`"),
+            "{e}"
+        );
         let e = with_field(&base, "specimen.porosity", 2.0, "t.ron").unwrap_err();
         assert!(e.to_string().contains("specimen.porosity"), "{e}");
     }

@@ -149,3 +149,56 @@ fn small_ucs_run_is_complete_and_identical_on_one_and_two_threads() {
     let header = std::fs::read_to_string(one.join("cracks.csv")).unwrap();
     assert!(header.starts_with("step,x_m,y_m,kind,angle_deg,stress_mpa"));
 }
+
+/// A sweep killed after its first scenario resumes: the finished scenario is skipped, the rest
+/// run, and the table and pictures cover all of them.
+#[test]
+fn a_killed_sweep_resumes_without_redoing_finished_scenarios() {
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/scenes/tiny_sweep.ron");
+    let out = scratch("sweep").join("s");
+    let mut child = rockdem()
+        .args(["--quiet", "sweep"])
+        .arg(&scene)
+        .arg("--out")
+        .arg(&out)
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let first = out.join("00_strength_ratio=0.02").join("summary.json");
+    let t0 = std::time::Instant::now();
+    while !first.exists() {
+        assert!(
+            t0.elapsed().as_secs() < 120,
+            "first scenario never finished"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(
+        !out.join("sweep.csv").exists(),
+        "the killed sweep must not have finished"
+    );
+    let stamp = std::fs::metadata(&first).unwrap().modified().unwrap();
+    let result = rockdem()
+        .args(["--quiet", "sweep"])
+        .arg(&scene)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&result.stderr);
+    assert!(result.status.success(), "{stderr}");
+    assert!(stderr.contains("1 already complete"), "{stderr}");
+    assert_eq!(
+        std::fs::metadata(&first).unwrap().modified().unwrap(),
+        stamp,
+        "scenario 0 was redone"
+    );
+    let table = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    assert_eq!(table.lines().count(), 4, "{table}");
+    assert!(table.starts_with("scenario,joints.strength_ratio,ucs_mpa,young_gpa,cis_mpa"));
+    for f in ["sweep.png", "failure_sheet.png"] {
+        assert!(out.join(f).exists(), "{f}");
+    }
+}
