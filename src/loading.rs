@@ -107,6 +107,8 @@ pub struct UcsTest {
     pub cracks: Vec<Crack>,
     /// Test steps taken.
     pub steps: u64,
+    /// Model time at the start of the test, s.
+    t0: f64,
     /// Platen separation and gauge width at the start, m.
     h0: f64,
     w0: f64,
@@ -133,12 +135,14 @@ impl UcsTest {
         let bottom = slot(WallRole::BottomPlaten);
         let h0 = model.walls[top].point.y - model.walls[bottom].point.y;
         let w0 = mean_x(model, &specimen.right_gauge) - mean_x(model, &specimen.left_gauge);
+        let t0 = model.time;
         Self {
             specimen,
             loading: loading.clone(),
             curve: Vec::new(),
             cracks: Vec::new(),
             steps: 0,
+            t0,
             h0,
             w0,
             top,
@@ -191,7 +195,7 @@ impl UcsTest {
                 - mean_x(model, &self.specimen.left_gauge);
             let row = CurveRow {
                 step: self.steps,
-                time_s: self.steps as f64 * model.dt,
+                time_s: model.time - self.t0,
                 strain_axial,
                 strain_lateral: (self.w0 - w) / self.w0,
                 stress,

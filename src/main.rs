@@ -90,6 +90,10 @@ enum Command {
         /// Timed steps (after genesis and a short start-up of loading).
         #[arg(long, default_value_t = 3000)]
         steps: u64,
+        /// Add layered bonded smooth joints at this spacing (m) to time joint contacts too,
+        /// e.g. 0.0005 makes a third of the contacts joint contacts.
+        #[arg(long)]
+        joint_spacing: Option<f64>,
     },
     /// Parse and validate a scene without running it.
     Check { scene: PathBuf },
@@ -141,7 +145,11 @@ fn main() {
             tolerance,
             max_iterations,
         } => cmd_calibrate(scene, target, out, *tolerance, *max_iterations, cli.quiet),
-        Command::Bench { particles, steps } => cmd_bench(*particles, *steps),
+        Command::Bench {
+            particles,
+            steps,
+            joint_spacing,
+        } => cmd_bench(*particles, *steps, *joint_spacing),
         Command::Sweep { scene, out } => cmd_sweep(scene, out, cli.quiet),
         Command::Check { scene } => load_scene(scene).map(|s| {
             println!("{}: valid scene `{}`", scene.display(), s.name);
@@ -566,7 +574,7 @@ fn cmd_sweep(path: &Path, dir: &Path, quiet: bool) -> Result<()> {
     Ok(())
 }
 
-fn cmd_bench(particles: usize, steps: u64) -> Result<()> {
+fn cmd_bench(particles: usize, steps: u64, joint_spacing: Option<f64>) -> Result<()> {
     let mut scene = Scene::from_ron_str("Scene(version: 1, name: \"bench\")", "bench")?;
     // Width:height 1:2 with Heishan's radii: area per particle ≈ π·1.805·Rmin² / (1 − n).
     let n = scene.specimen.porosity;
@@ -574,13 +582,24 @@ fn cmd_bench(particles: usize, steps: u64) -> Result<()> {
         / (1.0 - n);
     scene.specimen.width_m = (area / 2.0).sqrt();
     scene.specimen.height_m = 2.0 * scene.specimen.width_m;
+    if let Some(spacing) = joint_spacing {
+        scene.joints.layered = Some(rockdem::scene::LayeredSpec {
+            angle_deg: 30.0,
+            spacing_m: spacing,
+            offset_m: 0.0,
+        });
+        // Bonded joints as strong as the rock, so that they carry load like the matrix.
+        scene.joints.strength_ratio = Some(1.0);
+    }
     eprintln!(
         "building a {:.1} × {:.1} mm specimen of ~{particles} particles …",
         scene.specimen.width_m * 1e3,
         scene.specimen.height_m * 1e3
     );
-    let (mut specimen, mut solver) = rockdem::specimen::build(&scene, &mut |_| {});
+    let (mut specimen, _) = rockdem::specimen::build(&scene, &mut |_| {});
     let model = &mut specimen.model;
+    let mut solver = rockdem::specimen::solver_for(&scene);
+    solver.invalidate();
     let top = model
         .walls
         .iter()
@@ -592,20 +611,38 @@ fn cmd_bench(particles: usize, steps: u64) -> Result<()> {
     }
     let bonds0 = model.bond_count();
     let rebuilds0 = solver.rebuilds();
+    let times0 = solver.pass_times();
     let t0 = Instant::now();
     for _ in 0..steps {
         solver.step(model);
     }
     let s = t0.elapsed().as_secs_f64();
+    let t = solver.pass_times();
     let n = model.particles.len();
+    let (plain, joints) = (model.contacts.len(), model.joint_contacts.len());
+    let plain_active = (0..plain).filter(|&k| model.is_active(k)).count();
+    let joint_active = model
+        .joint_contacts
+        .iter()
+        .filter(|c| c.bonded || c.normal_force > 0.0)
+        .count();
+    let per = |secs: f64, count: usize| 1e9 * secs / (count.max(1) as f64 * steps as f64);
+    let joint_s = t.joints - times0.joints;
+    let plain_s = t.contacts - times0.contacts - joint_s;
     println!(
-        "bench: {n} particles, {} bonds ({} contacts in the list), {steps} steps in {s:.3} s on {} threads: {:.3e} particle-steps/s, {:.3e} contact-steps/s, {} neighbour rebuilds",
-        bonds0,
-        model.contacts.len(),
+        "bench: {n} particles, {bonds0} intact bonds, {plain} grain + {joints} joint contacts in the lists, {steps} steps in {s:.3} s on {} threads\n  {:.3e} particle-steps/s, {:.3e} contact-steps/s; {} neighbour rebuilds\n  time per step: grain contacts {:.0} %, joint contacts {:.0} %, particles {:.0} %, rebuilds {:.0} %\n  wall-clock ns per contact-step (all candidates): grain {:.2}, joint {:.2}; per active (touching or bonded) contact: grain {:.2} ({plain_active}), joint {:.2} ({joint_active})",
         rayon::current_num_threads(),
         n as f64 * steps as f64 / s,
-        model.contacts.len() as f64 * steps as f64 / s,
-        solver.rebuilds() - rebuilds0
+        (plain + joints) as f64 * steps as f64 / s,
+        solver.rebuilds() - rebuilds0,
+        100.0 * plain_s / s,
+        100.0 * joint_s / s,
+        100.0 * (t.particles - times0.particles) / s,
+        100.0 * (t.rebuild - times0.rebuild) / s,
+        per(plain_s, plain),
+        per(joint_s, joints),
+        per(plain_s, plain_active),
+        per(joint_s, joint_active),
     );
     Ok(())
 }

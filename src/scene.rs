@@ -73,11 +73,12 @@ pub struct Scene {
 pub struct JointsSpec {
     /// A set of parallel joints across the whole specimen. Default None.
     pub layered: Option<LayeredSpec>,
-    /// Joint normal stiffness per unit area of the contact section, Pa/m. Default 3.83e13: Table
-    /// 2's 28e9, read as N/m per contact like Table 1's particle stiffness, over the mean section
-    /// 2·R̄·t = 7.3e-4 m² of the default 10,000-particle specimen (see docs/joints.md).
+    /// Joint normal stiffness per unit area of the contact section, Pa/m. Default 2.07e13: Table
+    /// 2's 28e9 N/m read as Table 1's is (a particle stiffness, two in series: 14e9 N/m per
+    /// contact, as stiff as a rock contact), over the mean section 2·min(R1,R2)·t ≈ 6.75e-4 m²
+    /// of the default 10,000-particle specimen (see docs/joints.md).
     pub normal_stiffness_pa_per_m: f64,
-    /// Joint shear stiffness per unit area, Pa/m. Default 3.83e13 (Table 2: kn = ks).
+    /// Joint shear stiffness per unit area, Pa/m. Default 2.07e13 (Table 2: kn = ks).
     pub shear_stiffness_pa_per_m: f64,
     /// Friction coefficient of the joint faces. Default 0.5 (Table 2).
     pub friction: f64,
@@ -98,8 +99,8 @@ impl Default for JointsSpec {
     fn default() -> Self {
         Self {
             layered: None,
-            normal_stiffness_pa_per_m: 3.83e13,
-            shear_stiffness_pa_per_m: 3.83e13,
+            normal_stiffness_pa_per_m: 2.07e13,
+            shear_stiffness_pa_per_m: 2.07e13,
             friction: 0.5,
             dilation_deg: 0.0,
             normal_strength_mpa: 5.0,

@@ -32,9 +32,11 @@ use crate::model::{Model, MAX_WALLS};
 use crate::walls::wall_contact;
 use glam::DVec2;
 use rayon::prelude::*;
+use std::time::Instant;
 
 const CONTACT_CHUNK: usize = 2048;
 const PARTICLE_CHUNK: usize = 1024;
+const RETIME_EVERY: u64 = 1000;
 
 /// A bond that broke in the last step.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -93,6 +95,17 @@ pub struct Solver {
     rebuilds: u64,
     critical_dt: f64,
     min_critical_dt: f64,
+    timing: PassTimes,
+}
+
+/// Wall-clock seconds spent in each part of the step since the solver was made (for `bench`
+/// and profiles; `contacts` includes `joints`).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct PassTimes {
+    pub rebuild: f64,
+    pub contacts: f64,
+    pub joints: f64,
+    pub particles: f64,
 }
 
 struct ParticleChunkSum {
@@ -119,6 +132,7 @@ impl Solver {
             rebuilds: 0,
             critical_dt: f64::INFINITY,
             min_critical_dt: f64::INFINITY,
+            timing: PassTimes::default(),
         }
     }
 
@@ -148,6 +162,10 @@ impl Solver {
         self.rebuilds
     }
 
+    pub fn pass_times(&self) -> PassTimes {
+        self.timing
+    }
+
     /// The critical time step at the last neighbour rebuild, s.
     pub fn critical_timestep(&self) -> f64 {
         self.critical_dt
@@ -168,15 +186,33 @@ impl Solver {
 
     /// Advances the model by one time step.
     pub fn step(&mut self, model: &mut Model) {
+        let t0 = Instant::now();
         self.prepare(model);
+        let t1 = Instant::now();
         self.contact_pass(model);
+        let t2 = Instant::now();
         let max_disp2 = self.particle_pass(model);
+        let t3 = Instant::now();
+        self.timing.rebuild += (t1 - t0).as_secs_f64();
+        self.timing.contacts += (t2 - t1).as_secs_f64();
+        self.timing.particles += (t3 - t2).as_secs_f64();
         let dt = model.dt;
         for w in &mut model.walls {
             w.point += w.vel * dt;
         }
         model.step += 1;
         model.time += dt;
+        // More contacts form as a specimen is loaded, and the critical step shrinks with them.
+        // Every RETIME_EVERY steps the automatic step is lowered (never raised) to keep it at
+        // safety × critical. The check depends on the model alone (touching and bonded contacts),
+        // so a resumed or re-meshed run lowers it at the same steps.
+        if let TimeStep::Auto { safety } = self.time_step {
+            if model.step.is_multiple_of(RETIME_EVERY) {
+                let critical = critical_timestep(model);
+                self.min_critical_dt = self.min_critical_dt.min(critical);
+                model.dt = model.dt.min(safety * critical);
+            }
+        }
         let half_skin = 0.5 * self.skin;
         if max_disp2 > half_skin * half_skin {
             self.stale = true;
@@ -207,6 +243,7 @@ impl Solver {
                 broken
             })
             .sum();
+        let joints_start = Instant::now();
         let joint_broken: usize = match &model.joint_law {
             Some(jlaw) => model
                 .joint_contacts
@@ -228,6 +265,7 @@ impl Solver {
                 .sum(),
             None => 0,
         };
+        self.timing.joints += joints_start.elapsed().as_secs_f64();
         self.breaks.clear();
         let record = |breaks: &mut Vec<BondBreak>,
                       i: u32,
