@@ -146,7 +146,7 @@ pub fn linear_contact_bond(
         return (ContactForce::default(), None);
     }
     let dist = dist2.sqrt();
-    let n = d / dist;
+    let n = d * (1.0 / dist);
     let t = perp(n);
     let overlap = reach - dist;
     let arm_i = ri - 0.5 * overlap;

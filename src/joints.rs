@@ -154,11 +154,14 @@ pub fn smooth_joint(
 ) -> (ContactForce, Option<CrackKind>) {
     let d = bj.pos - bi.pos;
     let dist = d.length();
-    let line = d / dist;
+    let line = d * (1.0 / dist);
     let overlap = ri + rj - dist;
-    let arm_i = line * (ri - 0.5 * overlap);
-    let arm_j = -line * (rj - 0.5 * overlap);
-    let v = (bj.vel + perp(arm_j) * bj.spin) - (bi.vel + perp(arm_i) * bi.spin);
+    // Contact point on the centre line, at arm_i from i along `line` and arm_j from j against it;
+    // the surface velocity from spin there is spin·arm·perp(line) for i and −spin·arm·perp(line)
+    // for j.
+    let arm_i = ri - 0.5 * overlap;
+    let arm_j = rj - 0.5 * overlap;
+    let v = (bj.vel - bi.vel) - perp(line) * (bj.spin * arm_j + bi.spin * arm_i);
     let n = c.normal;
     let t = perp(n);
     let a = c.area;
@@ -166,11 +169,10 @@ pub fn smooth_joint(
     c.shear_force -= law.ks * a * v.dot(t) * dt;
     let mut crack = None;
     if c.bonded {
-        let sigma = c.normal_force / a;
-        let tau = c.shear_force.abs() / a;
-        if sigma < -law.tensile_strength {
+        // σ < −σc and τ > c + σ·tan φb, multiplied through by A.
+        if c.normal_force < -law.tensile_strength * a {
             crack = Some(CrackKind::JointTensile);
-        } else if tau > law.cohesion + sigma * law.tan_bond_friction {
+        } else if c.shear_force.abs() > law.cohesion * a + c.normal_force * law.tan_bond_friction {
             crack = Some(CrackKind::JointShear);
         }
         if crack.is_some() {
@@ -191,10 +193,12 @@ pub fn smooth_joint(
         }
     }
     let f = n * c.normal_force + t * c.shear_force;
+    // Moments of −f at arm_i·line about i and of f at −arm_j·line about j.
+    let turn = cross(line, f);
     let force = ContactForce {
         on_j: f,
-        moment_i: cross(arm_i, -f),
-        moment_j: cross(arm_j, f),
+        moment_i: -arm_i * turn,
+        moment_j: -arm_j * turn,
     };
     (force, crack)
 }

@@ -31,6 +31,9 @@ pub struct Particles {
     pub mass: Vec<f64>,
     /// Moment of inertia about the disk axis, kg·m².
     pub inertia: Vec<f64>,
+    /// 1/mass and 1/inertia, kept with them (the integrator multiplies, it does not divide).
+    pub inv_mass: Vec<f64>,
+    pub inv_inertia: Vec<f64>,
     /// Disk thickness t, m (the same for all, 1 m by default as PFC2D).
     pub thickness: f64,
     /// Density, kg/m³.
@@ -63,6 +66,8 @@ impl Particles {
         self.radius.push(0.0);
         self.mass.push(0.0);
         self.inertia.push(0.0);
+        self.inv_mass.push(0.0);
+        self.inv_inertia.push(0.0);
         let i = self.len() - 1;
         self.set_radius(i, radius);
         i
@@ -74,6 +79,8 @@ impl Particles {
         self.radius[i] = radius;
         self.mass[i] = mass;
         self.inertia[i] = 0.5 * mass * radius * radius;
+        self.inv_mass[i] = 1.0 / self.mass[i];
+        self.inv_inertia[i] = 1.0 / self.inertia[i];
     }
 
     /// Keeps the particles for which `keep` is true, in their order; returns the map from old
@@ -93,6 +100,8 @@ impl Particles {
         self.radius = order.iter().map(|&i| self.radius[i]).collect();
         self.mass = order.iter().map(|&i| self.mass[i]).collect();
         self.inertia = order.iter().map(|&i| self.inertia[i]).collect();
+        self.inv_mass = order.iter().map(|&i| self.inv_mass[i]).collect();
+        self.inv_inertia = order.iter().map(|&i| self.inv_inertia[i]).collect();
         map
     }
 

@@ -309,7 +309,7 @@ impl Solver {
         let alpha = model.damping;
         let walls = &model.walls;
         let p = &mut model.particles;
-        let (radius, mass, inertia) = (&p.radius, &p.mass, &p.inertia);
+        let (radius, inv_mass, inv_inertia) = (&p.radius, &p.inv_mass, &p.inv_inertia);
         let forces = &self.forces;
         let joint_forces = &self.joint_forces;
         let start = &self.adjacency_start;
@@ -358,8 +358,8 @@ impl Solver {
                     f.x -= alpha * f.x.abs() * signum0(b.vel.x);
                     f.y -= alpha * f.y.abs() * signum0(b.vel.y);
                     m -= alpha * m.abs() * signum0(b.spin);
-                    b.vel += f * (dt / mass[idx]);
-                    b.spin += m * (dt / inertia[idx]);
+                    b.vel += f * (dt * inv_mass[idx]);
+                    b.spin += m * (dt * inv_inertia[idx]);
                     b.pos += b.vel * dt;
                     b.rot += b.spin * dt;
                     let d2 = (b.pos - ref_pos[idx]).length_squared();
