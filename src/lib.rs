@@ -9,6 +9,7 @@ pub mod ae;
 pub mod bonds;
 pub mod calibrate;
 pub mod contacts;
+pub mod dfn;
 pub mod job;
 pub mod joints;
 pub mod loading;

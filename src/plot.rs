@@ -377,3 +377,179 @@ pub fn sweep_png(path: &Path, title: &str, x_label: &str, series: &[SweepSeries]
     root.present().map_err(err)?;
     Ok(())
 }
+
+const SET_COLOURS: [RGBColor; 6] = [
+    RGBColor(200, 40, 40),
+    RGBColor(30, 110, 200),
+    RGBColor(30, 150, 60),
+    RGBColor(200, 120, 0),
+    RGBColor(130, 60, 170),
+    RGBColor(90, 90, 90),
+];
+
+/// The colour of fracture set `k` (DFN pictures and traces).
+pub fn set_colour(k: usize) -> RGBColor {
+    SET_COLOURS[k % SET_COLOURS.len()]
+}
+
+/// A fracture network picture: traces coloured by set over the domain (the paper's Fig. 10b).
+pub fn dfn_png(
+    path: &Path,
+    title: &str,
+    traces: &[Joint],
+    lo: glam::DVec2,
+    hi: glam::DVec2,
+    sets: usize,
+) -> Result<()> {
+    register_font();
+    let size = hi - lo;
+    let px = 1000u32;
+    let root = BitMapBackend::new(path, (px, (px as f64 * size.y / size.x) as u32 + 60))
+        .into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 20))
+        .margin(12)
+        .x_label_area_size(35)
+        .y_label_area_size(45)
+        .build_cartesian_2d(lo.x..hi.x, lo.y..hi.y)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .x_desc("x (m)")
+        .y_desc("y (m)")
+        .disable_mesh()
+        .label_style(("sans-serif", 14))
+        .draw()
+        .map_err(err)?;
+    for k in 0..sets {
+        let colour = set_colour(k);
+        let own: Vec<&Joint> = traces.iter().filter(|j| j.set as usize == k).collect();
+        chart
+            .draw_series(own.iter().map(|j| {
+                PathElement::new([(j.a.x, j.a.y), (j.b.x, j.b.y)], colour.stroke_width(2))
+            }))
+            .map_err(err)?
+            .label(format!("set {}: {} traces", k + 1, own.len()))
+            .legend(move |(x, y)| PathElement::new([(x, y), (x + 18, y)], colour.stroke_width(3)));
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperLeft)
+        .background_style(WHITE.mix(0.9))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 14))
+        .draw()
+        .map_err(err)?;
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+/// Per set: a rose diagram of trace orientations (10° sectors over 0–180°, mirrored, petal
+/// radius ∝ count) and a histogram of trace lengths.
+pub fn dfn_statistics_png(
+    path: &Path,
+    title: &str,
+    dips: &[Vec<f64>],
+    lengths: &[Vec<f64>],
+) -> Result<()> {
+    register_font();
+    let sets = dips.len().max(1);
+    let root = BitMapBackend::new(path, (420 * sets as u32, 880)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let root = root.titled(title, ("sans-serif", 22)).map_err(err)?;
+    let rows = root.split_evenly((2, sets));
+    for k in 0..dips.len() {
+        let colour = set_colour(k);
+        // Rose diagram.
+        let sectors = 18;
+        let mut counts = vec![0usize; sectors];
+        for d in &dips[k] {
+            counts[((d.rem_euclid(180.0) / 180.0 * sectors as f64) as usize).min(sectors - 1)] += 1;
+        }
+        let max = counts.iter().copied().max().unwrap_or(1).max(1) as f64;
+        let mut chart = ChartBuilder::on(&rows[k])
+            .caption(
+                format!("set {}: orientations (rose)", k + 1),
+                ("sans-serif", 16),
+            )
+            .margin(10)
+            .build_cartesian_2d(-1.1..1.1, -1.1..1.1)
+            .map_err(err)?;
+        for ring in [0.5, 1.0] {
+            chart
+                .draw_series(std::iter::once(PathElement::new(
+                    (0..=72)
+                        .map(|i| {
+                            let a = i as f64 * 5f64.to_radians();
+                            (ring * a.cos(), ring * a.sin())
+                        })
+                        .collect::<Vec<_>>(),
+                    RGBColor(210, 210, 210).stroke_width(1),
+                )))
+                .map_err(err)?;
+        }
+        for (s, &c) in counts.iter().enumerate() {
+            let r = c as f64 / max;
+            for mirror in [0.0, 180.0] {
+                let a0 = (s as f64 * 180.0 / sectors as f64 + mirror).to_radians();
+                let a1 = ((s + 1) as f64 * 180.0 / sectors as f64 + mirror).to_radians();
+                let mut pts = vec![(0.0, 0.0)];
+                for i in 0..=6 {
+                    let a = a0 + (a1 - a0) * i as f64 / 6.0;
+                    pts.push((r * a.cos(), r * a.sin()));
+                }
+                chart
+                    .draw_series(std::iter::once(Polygon::new(pts, colour.mix(0.7).filled())))
+                    .map_err(err)?;
+            }
+        }
+        chart
+            .draw_series(std::iter::once(Text::new(
+                "0°",
+                (1.02, 0.02),
+                ("sans-serif", 13).into_font(),
+            )))
+            .map_err(err)?;
+        chart
+            .draw_series(std::iter::once(Text::new(
+                "90°",
+                (-0.08, 1.05),
+                ("sans-serif", 13).into_font(),
+            )))
+            .map_err(err)?;
+        // Length histogram.
+        let top = lengths[k].iter().copied().fold(0.0, f64::max).max(1e-6);
+        let bins = 20;
+        let mut h = vec![0usize; bins];
+        for l in &lengths[k] {
+            h[((l / top * bins as f64) as usize).min(bins - 1)] += 1;
+        }
+        let hmax = h.iter().copied().max().unwrap_or(1).max(1) as f64;
+        let mut chart = ChartBuilder::on(&rows[sets + k])
+            .caption(format!("set {}: trace lengths", k + 1), ("sans-serif", 16))
+            .margin(10)
+            .x_label_area_size(35)
+            .y_label_area_size(45)
+            .build_cartesian_2d(0.0..top, 0.0..hmax * 1.1)
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .x_desc("length (m)")
+            .y_desc("count")
+            .label_style(("sans-serif", 13))
+            .draw()
+            .map_err(err)?;
+        chart
+            .draw_series(h.iter().enumerate().map(|(b, &c)| {
+                let x0 = b as f64 * top / bins as f64;
+                Rectangle::new(
+                    [(x0, 0.0), (x0 + top / bins as f64, c as f64)],
+                    colour.mix(0.7).filled(),
+                )
+            }))
+            .map_err(err)?;
+    }
+    root.present().map_err(err)?;
+    Ok(())
+}

@@ -186,6 +186,18 @@ pub fn build(scene: &Scene, progress: &mut dyn FnMut(GenesisStage)) -> (Specimen
             layer.offset_m,
         );
     }
+    if let Some(d) = scene.dfn.as_ref().filter(|d| d.import) {
+        let (lo, hi) = box_corners(&model);
+        let domain = DVec2::new(d.domain_m.0, d.domain_m.1);
+        let mut dfn_rng = ChaCha8Rng::seed_from_u64(crate::scene::DfnSpec::seed(scene.seed));
+        let net = crate::dfn::generate(&d.sets, DVec2::ZERO, domain, &mut dfn_rng);
+        let cut = net.specimen_joints(0.5 * domain, hi - lo, d.specimen_rotation_deg.to_radians());
+        model.joints.extend(cut.into_iter().map(|mut j| {
+            j.a += lo;
+            j.b += lo;
+            j
+        }));
+    }
     if !model.joints.is_empty() {
         model.joint_law = Some(joint_law(&scene.joints, mat));
     }
