@@ -141,6 +141,7 @@ impl Solver {
     pub fn invalidate(&mut self) {
         self.stale = true;
         self.retime = true;
+        self.min_critical_dt = f64::INFINITY;
     }
 
     pub fn set_time_step(&mut self, rule: TimeStep) {
@@ -171,7 +172,7 @@ impl Solver {
         self.critical_dt
     }
 
-    /// The smallest critical time step seen at any rebuild since this solver was made, s.
+    /// The smallest critical time step seen since the phase began (the last `invalidate`), s.
     pub fn min_critical_timestep(&self) -> f64 {
         self.min_critical_dt
     }
