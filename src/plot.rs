@@ -115,7 +115,15 @@ pub fn curve_png(path: &Path, title: &str, out: &JobOutcome) -> Result<()> {
     if let Some(cds) = r.cds {
         marks.push((cds / MPA, "CDS".into(), RGBColor(140, 60, 180)));
     }
+    // Labels of marks closer than 4 % of the axis are moved down one line so they stay legible.
+    marks.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let mut last_label = f64::INFINITY;
     for (value, name, color) in marks {
+        let mut at = value;
+        if (last_label - at).abs() < 0.04 * max_stress {
+            at = last_label - 0.045 * max_stress;
+        }
+        last_label = at;
         chart
             .draw_series(std::iter::once(PathElement::new(
                 [(x_lo, value), (x_hi, value)],
@@ -125,14 +133,14 @@ pub fn curve_png(path: &Path, title: &str, out: &JobOutcome) -> Result<()> {
         chart
             .draw_series(std::iter::once(Text::new(
                 format!("{name} {value:.1} MPa"),
-                (x_lo + 0.02 * (x_hi - x_lo), value),
+                (x_lo + 0.02 * (x_hi - x_lo), at),
                 ("sans-serif", 15).into_font().color(&color),
             )))
             .map_err(err)?;
     }
     chart
         .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
+        .position(SeriesLabelPosition::LowerLeft)
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
         .label_font(("sans-serif", 15))
