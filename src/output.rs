@@ -21,6 +21,7 @@ pub fn write_run(dir: &Path, scene: &Scene, out: &JobOutcome, wall_s: f64) -> Re
     write_curve(&staging.path("curve.csv"), &out.record.curve)?;
     write_cracks(&staging.path("cracks.csv"), &out.record.cracks)?;
     write_ae(&staging.path("ae.csv"), out)?;
+    write_ae_per_stress(&staging.path("ae_stress.csv"), out)?;
     write_joints(&staging.path("joints.csv"), &out.specimen.model.joints)?;
     let title = format!(
         "{} — UCS {:.1} MPa, E {:.2} GPa",
@@ -287,6 +288,23 @@ pub fn write_cracks(path: &Path, cracks: &[Crack]) -> Result<()> {
             c.kind.name().to_string(),
             format!("{:.4}", c.angle_deg),
             format!("{:.6}", c.stress / MPA),
+        ])?;
+    }
+    w.flush()?;
+    Ok(())
+}
+
+/// `ae_stress.csv`: AE events before the peak per 5 MPa of axial stress (the paper's Fig. 3b
+/// reads the AE rate against stress).
+pub fn write_ae_per_stress(path: &Path, out: &JobOutcome) -> Result<()> {
+    let mut w = csv::Writer::from_path(path).with_context(|| format!("cannot write {}", path.display()))?;
+    w.write_record(["stress_from_mpa", "stress_to_mpa", "events"])?;
+    let bin = 5.0 * MPA;
+    for (lo, events) in crate::ae::rate_per_stress(&out.record.cracks, out.results.peak_step, bin) {
+        w.write_record([
+            format!("{:.1}", lo / MPA),
+            format!("{:.1}", (lo + bin) / MPA),
+            events.to_string(),
         ])?;
     }
     w.flush()?;
