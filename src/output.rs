@@ -297,7 +297,8 @@ pub fn write_cracks(path: &Path, cracks: &[Crack]) -> Result<()> {
 /// `ae_stress.csv`: AE events before the peak per 5 MPa of axial stress (the paper's Fig. 3b
 /// reads the AE rate against stress).
 pub fn write_ae_per_stress(path: &Path, out: &JobOutcome) -> Result<()> {
-    let mut w = csv::Writer::from_path(path).with_context(|| format!("cannot write {}", path.display()))?;
+    let mut w =
+        csv::Writer::from_path(path).with_context(|| format!("cannot write {}", path.display()))?;
     w.write_record(["stress_from_mpa", "stress_to_mpa", "events"])?;
     let bin = 5.0 * MPA;
     for (lo, events) in crate::ae::rate_per_stress(&out.record.cracks, out.results.peak_step, bin) {

@@ -8,6 +8,7 @@ use crate::particles::Body;
 use crate::pattern::FailurePattern;
 use crate::scene::MPA;
 use anyhow::{anyhow, Result};
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
@@ -21,6 +22,25 @@ fn register_font() {
     REGISTER.call_once(|| {
         let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
     });
+}
+
+type Chart<'a, 'b> =
+    ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// The series legend, boxed on a light background.
+fn legend<'a, 'b: 'a>(
+    chart: &mut Chart<'a, 'b>,
+    position: SeriesLabelPosition,
+    font: u32,
+) -> Result<()> {
+    chart
+        .configure_series_labels()
+        .position(position)
+        .background_style(WHITE.mix(0.88))
+        .border_style(BLACK)
+        .label_font(("sans-serif", font))
+        .draw()
+        .map_err(err)
 }
 
 fn err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
@@ -138,14 +158,7 @@ pub fn curve_png(path: &Path, title: &str, out: &JobOutcome) -> Result<()> {
             )))
             .map_err(err)?;
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::LowerLeft)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 15))
-        .draw()
-        .map_err(err)?;
+    legend(&mut chart, SeriesLabelPosition::LowerLeft, 15)?;
     root.present().map_err(err)?;
     Ok(())
 }
@@ -248,14 +261,11 @@ fn draw_pattern(
             .legend(move |(x, y)| PathElement::new([(x, y), (x + 18, y)], color.stroke_width(3)));
     }
     if !view.pattern.cracks.is_empty() {
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
-            .background_style(WHITE.mix(0.9))
-            .border_style(BLACK)
-            .label_font(("sans-serif", font.saturating_sub(4).max(10)))
-            .draw()
-            .map_err(err)?;
+        legend(
+            &mut chart,
+            SeriesLabelPosition::UpperLeft,
+            font.saturating_sub(4).max(10),
+        )?;
     }
     Ok(())
 }
@@ -373,14 +383,7 @@ pub fn sweep_png(path: &Path, title: &str, x_label: &str, series: &[SweepSeries]
         chart
             .draw_series(s.points.iter().map(|&p| Circle::new(p, 4, BLACK.filled())))
             .map_err(err)?;
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 14))
-            .draw()
-            .map_err(err)?;
+        legend(&mut chart, SeriesLabelPosition::LowerRight, 14)?;
     }
     root.present().map_err(err)?;
     Ok(())
@@ -441,14 +444,7 @@ pub fn dfn_png(
             .label(format!("set {}: {} traces", k + 1, own.len()))
             .legend(move |(x, y)| PathElement::new([(x, y), (x + 18, y)], colour.stroke_width(3)));
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
-        .background_style(WHITE.mix(0.9))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 14))
-        .draw()
-        .map_err(err)?;
+    legend(&mut chart, SeriesLabelPosition::UpperLeft, 14)?;
     root.present().map_err(err)?;
     Ok(())
 }

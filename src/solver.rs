@@ -225,45 +225,26 @@ impl Solver {
         let law = model.law;
         let bodies = &model.particles.body;
         let radius = &model.particles.radius;
-        let broken: usize = model
-            .contacts
-            .par_chunks_mut(CONTACT_CHUNK)
-            .zip(self.forces.par_chunks_mut(CONTACT_CHUNK))
-            .zip(self.cracked.par_chunks_mut(CONTACT_CHUNK))
-            .map(|((contacts, forces), cracked)| {
-                let mut broken = 0;
-                for ((c, f), k) in contacts.iter_mut().zip(forces).zip(cracked) {
-                    let (i, j) = (c.i as usize, c.j as usize);
-                    let (force, crack) = linear_contact_bond(
-                        &law, &bodies[i], radius[i], &bodies[j], radius[j], c, dt,
-                    );
-                    *f = force;
-                    *k = crack;
-                    broken += crack.is_some() as usize;
-                }
-                broken
-            })
-            .sum();
+        let broken = law_pass(
+            &mut model.contacts,
+            &mut self.forces,
+            &mut self.cracked,
+            |c| {
+                let (i, j) = (c.i as usize, c.j as usize);
+                linear_contact_bond(&law, &bodies[i], radius[i], &bodies[j], radius[j], c, dt)
+            },
+        );
         let joints_start = Instant::now();
-        let joint_broken: usize = match &model.joint_law {
-            Some(jlaw) => model
-                .joint_contacts
-                .par_chunks_mut(CONTACT_CHUNK)
-                .zip(self.joint_forces.par_chunks_mut(CONTACT_CHUNK))
-                .zip(self.joint_cracked.par_chunks_mut(CONTACT_CHUNK))
-                .map(|((contacts, forces), cracked)| {
-                    let mut broken = 0;
-                    for ((c, f), k) in contacts.iter_mut().zip(forces).zip(cracked) {
-                        let (i, j) = (c.i as usize, c.j as usize);
-                        let (force, crack) =
-                            smooth_joint(jlaw, &bodies[i], radius[i], &bodies[j], radius[j], c, dt);
-                        *f = force;
-                        *k = crack;
-                        broken += crack.is_some() as usize;
-                    }
-                    broken
-                })
-                .sum(),
+        let joint_broken = match &model.joint_law {
+            Some(jlaw) => law_pass(
+                &mut model.joint_contacts,
+                &mut self.joint_forces,
+                &mut self.joint_cracked,
+                |c| {
+                    let (i, j) = (c.i as usize, c.j as usize);
+                    smooth_joint(jlaw, &bodies[i], radius[i], &bodies[j], radius[j], c, dt)
+                },
+            ),
             None => 0,
         };
         self.timing.joints += joints_start.elapsed().as_secs_f64();
@@ -459,6 +440,31 @@ impl Solver {
         }
         self.adjacency_start = count;
     }
+}
+
+/// Runs one contact law over a contact list in parallel chunks, each contact writing only its
+/// own force and crack slots; returns how many bonds broke.
+fn law_pass<C: Send>(
+    contacts: &mut [C],
+    forces: &mut [ContactForce],
+    cracked: &mut [Option<CrackKind>],
+    law: impl Fn(&mut C) -> (ContactForce, Option<CrackKind>) + Sync,
+) -> usize {
+    contacts
+        .par_chunks_mut(CONTACT_CHUNK)
+        .zip(forces.par_chunks_mut(CONTACT_CHUNK))
+        .zip(cracked.par_chunks_mut(CONTACT_CHUNK))
+        .map(|((contacts, forces), cracked)| {
+            let mut broken = 0;
+            for ((c, f), k) in contacts.iter_mut().zip(forces).zip(cracked) {
+                let (force, crack) = law(c);
+                *f = force;
+                *k = crack;
+                broken += crack.is_some() as usize;
+            }
+            broken
+        })
+        .sum()
 }
 
 #[inline]
