@@ -527,6 +527,14 @@ fn cmd_sweep(path: &Path, dir: &Path, quiet: bool) -> Result<()> {
         .expect("valid template"),
     );
     bar.set_position((scenarios.len() - todo.len()) as u64);
+    // One line per finished scenario: above the bar on a terminal, plain lines in a log.
+    let say = |line: String| {
+        if bar.is_hidden() {
+            eprintln!("{line}");
+        } else {
+            bar.println(line);
+        }
+    };
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(sweep.parallel)
         .thread_name(|k| format!("scenario-{k}"))
@@ -546,7 +554,7 @@ fn cmd_sweep(path: &Path, dir: &Path, quiet: bool) -> Result<()> {
                 match run {
                     Ok(out) => {
                         let r = &out.results;
-                        bar.println(format!(
+                        say(format!(
                             "{}: UCS {:.1} MPa, E {:.2} GPa, CIS {}, cracks {}/{} matrix, {}/{} joint ({:.0} s)",
                             s.name,
                             r.ucs / MPA,
