@@ -23,7 +23,9 @@ use std::time::{Duration, Instant};
 for every field with its unit and default), loads it in a laboratory test and writes what a rock \
 mechanic reads off it.\n\nExamples:\n  rockdem run scenes/heishan_ucs.ron --out results/heishan\n  \
 rockdem calibrate scenes/heishan_ucs.ron --target ucs_mpa=132.3,young_gpa=12.0 --out results/cal\n  \
-rockdem bench --particles 20000\n\nExit status: 0 done, 1 failed, 2 bad input (scene, file, value)."
+rockdem sweep scenes/ks_sweep.ron --out results/ks\n  \
+rockdem dfn scenes/heishan_dfn.ron --out results/dfn\n  \
+rockdem bench --particles 20000\n\nA run interrupted with Ctrl-C saves its test and continues with --resume.\n\nExit status: 0 done, 1 failed, 2 bad input (scene, file, value), 130 interrupted."
 )]
 struct Cli {
     /// Worker threads (default: all cores; also RAYON_NUM_THREADS). Results do not depend on it.
@@ -116,9 +118,9 @@ enum InputError {
         path: String,
         source: std::io::Error,
     },
-    #[error("{0}")]
+    #[error(transparent)]
     Scene(#[from] SceneError),
-    #[error("{0}")]
+    #[error(transparent)]
     Job(#[from] JobError),
     #[error("--target {0}: expected ucs_mpa=VALUE,young_gpa=VALUE")]
     Target(String),
@@ -168,10 +170,10 @@ fn main() {
         }),
     };
     if let Err(e) = result {
-        let code = if e.downcast_ref::<InputError>().is_some() {
-            2
-        } else {
-            1
+        let code = match e.downcast_ref::<InputError>() {
+            Some(InputError::Job(JobError::Interrupted { .. })) => 130,
+            Some(_) => 2,
+            None => 1,
         };
         eprintln!("error: {e:#}");
         std::process::exit(code);
