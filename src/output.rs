@@ -465,6 +465,17 @@ pub fn write_sweep_pictures(
             reference: reference(key),
         };
     let label = sweep.label.clone().unwrap_or_else(|| sweep.field.clone());
+    // Panel titles are narrow: the label if it is short, else the field's own name.
+    let short = if label.chars().count() <= 12 {
+        label.clone()
+    } else {
+        sweep
+            .field
+            .rsplit('.')
+            .next()
+            .unwrap_or(&sweep.field)
+            .to_string()
+    };
     crate::plot::sweep_png(
         &dir.join("sweep.png"),
         &format!("{}: UCS, CIS and E against {label}", base.name),
@@ -489,7 +500,7 @@ pub fn write_sweep_pictures(
                 particles: None,
                 mark: *mark,
                 title: format!(
-                    "{label} = {}: UCS {:.1} MPa",
+                    "{short} = {}: UCS {:.1} MPa",
                     (x(r) * 1e4).round() / 1e4,
                     r.get("ucs_mpa")
                 ),
