@@ -421,7 +421,9 @@ impl Scene {
 
     /// The scene as RON text, with every field written out.
     pub fn to_ron_string(&self) -> String {
-        let config = ron::ser::PrettyConfig::new().depth_limit(3).struct_names(true);
+        let config = ron::ser::PrettyConfig::new()
+            .depth_limit(3)
+            .struct_names(true);
         ron::ser::to_string_pretty(self, config).expect("a scene always serialises")
     }
 

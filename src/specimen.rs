@@ -64,6 +64,7 @@ pub enum GenesisStage {
 
 const EXPANSION_STAGES: usize = 5;
 const STEPS_PER_STAGE: u64 = 2000;
+const STEPS_PER_STAGE_PER_DIAMETER: f64 = 14.0;
 const EXPANSION_ENERGY_RATIO: f64 = 1e-2;
 const SETTLED_ENERGY_RATIO: f64 = 1e-3;
 const MAX_RADIUS_CHANGE: f64 = 0.0025;
@@ -71,6 +72,7 @@ const INITIAL_RADIUS_FACTOR: f64 = 0.6;
 const SERVO_TOLERANCE: f64 = 0.25;
 const RADIUS_ITERATIONS: usize = 25;
 const STEPS_PER_RADIUS_ITERATION: u64 = 3000;
+const STEPS_PER_ITERATION_PER_DIAMETER: f64 = 21.0;
 const SERVO_HOLD_STEPS: u64 = 1_000;
 const SETTLE_STEPS: u64 = 1_000;
 
@@ -141,6 +143,12 @@ pub fn build(scene: &Scene, progress: &mut dyn FnMut(GenesisStage)) -> (Specimen
         Wall::new(WallRole::Right, DVec2::new(w, 0.0), wall_law),
     ];
     let mut solver = solver_for(scene);
+    // Settling takes longer the more grains a stress wave must cross: the step caps grow with
+    // the specimen's size in mean diameters (137 for the default specimen).
+    let across = w.max(h) / (r_min + r_max);
+    let stage_steps = STEPS_PER_STAGE.max((STEPS_PER_STAGE_PER_DIAMETER * across) as u64);
+    let iteration_steps =
+        STEPS_PER_RADIUS_ITERATION.max((STEPS_PER_ITERATION_PER_DIAMETER * across) as u64);
 
     for stage in 1..=EXPANSION_STAGES {
         progress(GenesisStage::Expanding {
@@ -153,16 +161,18 @@ pub fn build(scene: &Scene, progress: &mut dyn FnMut(GenesisStage)) -> (Specimen
             model.particles.set_radius(i, r * f);
         }
         solver.invalidate();
-        settle(
-            &mut model,
-            &mut solver,
-            EXPANSION_ENERGY_RATIO,
-            STEPS_PER_STAGE,
-        );
+        settle(&mut model, &mut solver, EXPANSION_ENERGY_RATIO, stage_steps);
     }
 
     let sigma0 = spec.isotropic_stress_mpa * MPA;
-    install_isotropic_stress(&mut model, &mut solver, sigma0, r_min, progress);
+    install_isotropic_stress(
+        &mut model,
+        &mut solver,
+        sigma0,
+        r_min,
+        iteration_steps,
+        progress,
+    );
 
     // Floaters out, particles renumbered in cell order.
     let coordination = model.coordination();
@@ -315,6 +325,7 @@ fn install_isotropic_stress(
     solver: &mut Solver,
     sigma0: f64,
     r_min: f64,
+    iteration_steps: u64,
     progress: &mut dyn FnMut(GenesisStage),
 ) {
     let t = model.particles.thickness;
@@ -324,12 +335,7 @@ fn install_isotropic_stress(
     let mut factor = 1.0;
     for iteration in 0..RADIUS_ITERATIONS {
         progress(GenesisStage::Servo { step: model.step });
-        settle(
-            model,
-            solver,
-            SETTLED_ENERGY_RATIO,
-            STEPS_PER_RADIUS_ITERATION,
-        );
+        settle(model, solver, SETTLED_ENERGY_RATIO, iteration_steps);
         let (lo, hi) = box_of(model);
         let area = (hi.x - lo.x) * (hi.y - lo.y);
         let stress = average_stress(model, lo, hi);
