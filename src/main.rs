@@ -747,11 +747,17 @@ fn cmd_bench(particles: usize, steps: u64, joint_spacing: Option<f64>) -> Result
         .iter()
         .filter(|c| c.bonded || c.normal_force > 0.0)
         .count();
-    let per = |secs: f64, count: usize| 1e9 * secs / (count.max(1) as f64 * steps as f64);
+    let per = |secs: f64, count: usize| {
+        if count == 0 {
+            "-".to_string()
+        } else {
+            format!("{:.2}", 1e9 * secs / (count as f64 * steps as f64))
+        }
+    };
     let joint_s = t.joints - times0.joints;
     let plain_s = t.contacts - times0.contacts - joint_s;
     println!(
-        "bench: {n} particles, {bonds0} intact bonds, {plain} grain + {joints} joint contacts in the lists, {steps} steps in {s:.3} s on {} threads\n  {:.3e} particle-steps/s, {:.3e} contact-steps/s; {} neighbour rebuilds\n  time per step: grain contacts {:.0} %, joint contacts {:.0} %, particles {:.0} %, rebuilds {:.0} %\n  wall-clock ns per contact-step (all candidates): grain {:.2}, joint {:.2}; per active (touching or bonded) contact: grain {:.2} ({plain_active}), joint {:.2} ({joint_active})",
+        "bench: {n} particles, {bonds0} intact bonds, {plain} grain + {joints} joint contacts in the lists, {steps} steps in {s:.3} s on {} threads\n  {:.3e} particle-steps/s, {:.3e} contact-steps/s; {} neighbour rebuilds\n  time per step: grain contacts {:.0} %, joint contacts {:.0} %, particles {:.0} %, rebuilds {:.0} %\n  wall-clock ns per contact-step (all candidates): grain {}, joint {}; per active (touching or bonded) contact: grain {} ({plain_active}), joint {} ({joint_active})",
         rayon::current_num_threads(),
         n as f64 * steps as f64 / s,
         (plain + joints) as f64 * steps as f64 / s,
