@@ -429,28 +429,7 @@ impl Scene {
 
     /// Checks every value that would make the physics impossible; the first failure is returned.
     pub fn validate(&self, file: &str) -> Result<(), SceneError> {
-        let bad = |field: &str, value: String, message: &str| {
-            Err(SceneError::Invalid {
-                file: file.to_string(),
-                field: field.to_string(),
-                value,
-                message: message.to_string(),
-            })
-        };
-        let positive = |field: &str, v: f64| {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                bad(field, format!("{v}"), "must be a positive number")
-            }
-        };
-        let non_negative = |field: &str, v: f64| {
-            if v.is_finite() && v >= 0.0 {
-                Ok(())
-            } else {
-                bad(field, format!("{v}"), "must be zero or positive")
-            }
-        };
+        let (positive, non_negative, bad) = checks(file);
         if self.version != SCENE_VERSION {
             return bad(
                 "version",
@@ -565,8 +544,156 @@ impl Scene {
             l.platen_balance_tolerance,
         )?;
         positive("loading.energy_ratio_tolerance", l.energy_ratio_tolerance)?;
+        self.validate_joints(file)?;
+        self.validate_dfn(file)?;
+        if let Some(sw) = &self.sweep {
+            if sw.values.is_empty() {
+                return bad(
+                    "sweep.values",
+                    "[]".into(),
+                    "a sweep needs at least one value",
+                );
+            }
+            if sw.parallel == 0 {
+                return bad("sweep.parallel", "0".into(), "must be at least 1");
+            }
+            if !(sw.plot_scale.is_finite() && sw.plot_scale != 0.0) {
+                return bad(
+                    "sweep.plot_scale",
+                    format!("{}", sw.plot_scale),
+                    "must be a non-zero number",
+                );
+            }
+        }
         Ok(())
     }
+
+    fn validate_joints(&self, file: &str) -> Result<(), SceneError> {
+        let (positive, non_negative, bad) = checks(file);
+        let j = &self.joints;
+        positive(
+            "joints.normal_stiffness_pa_per_m",
+            j.normal_stiffness_pa_per_m,
+        )?;
+        positive(
+            "joints.shear_stiffness_pa_per_m",
+            j.shear_stiffness_pa_per_m,
+        )?;
+        non_negative("joints.friction", j.friction)?;
+        if !(0.0..90.0).contains(&j.dilation_deg) {
+            return bad(
+                "joints.dilation_deg",
+                format!("{}", j.dilation_deg),
+                "must lie in [0, 90)",
+            );
+        }
+        non_negative("joints.normal_strength_mpa", j.normal_strength_mpa)?;
+        non_negative("joints.shear_strength_mpa", j.shear_strength_mpa)?;
+        if !(0.0..90.0).contains(&j.bond_friction_deg) {
+            return bad(
+                "joints.bond_friction_deg",
+                format!("{}", j.bond_friction_deg),
+                "must lie in [0, 90)",
+            );
+        }
+        if let Some(k) = j.strength_ratio {
+            non_negative("joints.strength_ratio", k)?;
+        }
+        if let Some(layer) = &j.layered {
+            positive("joints.layered.spacing_m", layer.spacing_m)?;
+            if !(layer.angle_deg.is_finite() && layer.offset_m.is_finite()) {
+                return bad(
+                    "joints.layered.angle_deg",
+                    format!("{}", layer.angle_deg),
+                    "angle and offset must be numbers",
+                );
+            }
+        }
+        Ok(())
+    }
+
+    fn validate_dfn(&self, file: &str) -> Result<(), SceneError> {
+        let (positive, non_negative, bad) = checks(file);
+        let Some(d) = &self.dfn else {
+            return Ok(());
+        };
+        if d.sets.is_empty() {
+            return bad(
+                "dfn.sets",
+                "[]".into(),
+                "a DFN needs at least one fracture set",
+            );
+        }
+        positive("dfn.domain_m.0", d.domain_m.0)?;
+        positive("dfn.domain_m.1", d.domain_m.1)?;
+        if d.scan_lines == 0 {
+            return bad("dfn.scan_lines", "0".into(), "must be at least 1");
+        }
+        for (k, set) in d.sets.iter().enumerate() {
+            non_negative(&format!("dfn.sets[{k}].density_per_m"), set.density_per_m)?;
+            for (name, dist) in [
+                ("dip_deg", &set.dip_deg),
+                ("trace_length_m", &set.trace_length_m),
+                ("fault_throw_m", &set.fault_throw_m),
+                ("spacing_m", &set.spacing_m),
+            ] {
+                if !(dist.mean.is_finite() && dist.sd.is_finite() && dist.sd >= 0.0) {
+                    return bad(
+                        &format!("dfn.sets[{k}].{name}"),
+                        format!("mean {} sd {}", dist.mean, dist.sd),
+                        "the mean must be a number and the sd zero or positive",
+                    );
+                }
+                let needs_positive = matches!(
+                    dist.kind,
+                    crate::dfn::DistributionKind::LogNormal
+                        | crate::dfn::DistributionKind::NegativeExponential
+                );
+                if needs_positive && dist.mean <= 0.0 {
+                    return bad(
+                        &format!("dfn.sets[{k}].{name}.mean"),
+                        format!("{}", dist.mean),
+                        "log-normal and negative-exponential distributions need a positive mean",
+                    );
+                }
+            }
+            positive(
+                &format!("dfn.sets[{k}].trace_length_m.mean"),
+                set.trace_length_m.mean,
+            )?;
+        }
+        Ok(())
+    }
+}
+
+type Check<'a> = Box<dyn Fn(&str, f64) -> Result<(), SceneError> + 'a>;
+type Bad<'a> = Box<dyn Fn(&str, String, &str) -> Result<(), SceneError> + 'a>;
+
+/// The three validation helpers for a file: positive, non-negative, and a located refusal.
+fn checks(file: &str) -> (Check<'_>, Check<'_>, Bad<'_>) {
+    let bad = move |field: &str, value: String, message: &str| {
+        Err(SceneError::Invalid {
+            file: file.to_string(),
+            field: field.to_string(),
+            value,
+            message: message.to_string(),
+        })
+    };
+    let positive = move |field: &str, v: f64| {
+        if v.is_finite() && v > 0.0 {
+            Ok(())
+        } else {
+            bad(field, format!("{v}"), "must be a positive number")
+        }
+    };
+    let non_negative = move |field: &str, v: f64| {
+        if v.is_finite() && v >= 0.0 {
+            Ok(())
+        } else {
+            bad(field, format!("{v}"), "must be zero or positive")
+        }
+    };
+    (Box::new(positive), Box::new(non_negative), Box::new(bad))
 }
 
 #[cfg(test)]
