@@ -4,17 +4,21 @@
 //! 1. Radii uniform in [Rmin, Rmax] are drawn until their area fills (1 − n) of the box, then
 //!    scaled (by a factor within 1e-3 of one) so the 2D porosity n is met exactly.
 //! 2. The disks are placed uniformly at random in a box of four frictionless walls at 60 % of
-//!    their radius, and grown to full size in ten stages, cycling between stages. Grain friction
-//!    is zero during genesis so the packing does not lock up loose.
+//!    their radius, and grown to full size in five stages, cycling between stages until the
+//!    kinetic energy is small (with a cap that grows with the specimen's size in grains). Grain
+//!    friction is zero during genesis so the packing does not lock up loose.
 //! 3. The small isotropic stress σ0 (0.1 MPa by default) is installed by scaling all radii
 //!    uniformly with the walls fixed, which releases most of the stress the expansion locked in;
 //!    then the wall servo holds σ0 on all four walls while the assembly comes to rest. The final
 //!    size and porosity are reported.
 //! 4. Floaters (fewer than three contacts, walls included) are removed, and the particles are
-//!    renumbered in cell order so the contact loop walks memory in order.
-//! 5. Contact bonds are installed on every touching pair, strengths drawn per bond; grain and
-//!    platen friction take their material values; the side walls are removed and the specimen is
-//!    settled between the fixed platens.
+//!    renumbered in cell order so the contact loop walks memory in order. Joints (a layered set,
+//!    DFN traces cut at the specimen's size and rotation) are laid in: contacts across them become
+//!    smooth-joint contacts.
+//! 5. Contact bonds are installed on every touching pair, strengths drawn per bond (joint
+//!    contacts are bonded with the joint strengths, if any); the material's stiffness, grain and
+//!    platen friction take their values; the side walls are removed and the specimen is settled
+//!    between the fixed platens.
 
 use crate::bonds::{bond_section, ContactBond, StrengthDistribution};
 use crate::contacts::{series, LinearLaw};
