@@ -83,7 +83,9 @@ pub fn run_from(
         None => {
             let (specimen, mut solver) = build(scene, &mut |s| observer.genesis(s));
             let mut test = match scene.loading.test {
-                TestKind::Ucs => UcsTest::new(specimen, &scene.loading),
+                // Both squeeze the specimen between the platens; they differ in the specimen's
+                // shape (genesis) and in what is read off the record.
+                TestKind::Ucs | TestKind::Brazilian => UcsTest::new(specimen, &scene.loading),
             };
             solver.invalidate();
             solver.prepare(&mut test.specimen.model);

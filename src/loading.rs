@@ -1,4 +1,6 @@
-//! Laboratory loading tests driven on a specimen: for now the uniaxial compression test.
+//! Laboratory loading tests driven on a specimen between two platens: the uniaxial compression
+//! test, and the Brazilian disc test (the same platen loading on a disc; see `specimen` for the
+//! disc and `output::brazilian_tensile_strength` for what is read off it).
 //!
 //! UCS: the bottom platen is fixed, the top platen moves down at the scene's speed after a linear
 //! start-up ramp. Every step the bond breaks become cracks in the log, each stamped with the axial

@@ -357,8 +357,12 @@ fn cmd_run(
     let written = output::write_run(dir, &scene, &out, wall_s)?;
     let r = &out.results;
     println!(
-        "{}: UCS {:.1} MPa, E {:.2} GPa, ν {:.3}, CIS {}, CDS {}, cracks {} tensile / {} shear, {} particles, {} steps in {:.1} s ({:.2e} particle-steps/s)\nresults in {}",
+        "{}: {} {:.1} MPa, E {:.2} GPa, ν {:.3}, CIS {}, CDS {}, cracks {} tensile / {} shear, {} particles, {} steps in {:.1} s ({:.2e} particle-steps/s)\nresults in {}",
         scene.name,
+        match scene.loading.test {
+            rockdem::scene::TestKind::Ucs => "UCS",
+            rockdem::scene::TestKind::Brazilian => "peak F/(D·t)",
+        },
         r.ucs / MPA,
         r.young_tangent / 1e9,
         r.poisson,
@@ -372,6 +376,12 @@ fn cmd_run(
         out.particle_steps_per_s,
         written.display()
     );
+    if scene.loading.test == rockdem::scene::TestKind::Brazilian {
+        println!(
+            "Brazilian tensile strength 2F/(πDt) = {:.2} MPa",
+            output::brazilian_tensile_strength(out.results.ucs) / MPA
+        );
+    }
     Ok(())
 }
 

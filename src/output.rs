@@ -23,12 +23,19 @@ pub fn write_run(dir: &Path, scene: &Scene, out: &JobOutcome, wall_s: f64) -> Re
     write_ae(&staging.path("ae.csv"), out)?;
     write_ae_per_stress(&staging.path("ae_stress.csv"), out)?;
     write_joints(&staging.path("joints.csv"), &out.specimen.model.joints)?;
-    let title = format!(
-        "{} — UCS {:.1} MPa, E {:.2} GPa",
-        scene.name,
-        out.results.ucs / MPA,
-        out.results.young_tangent / 1e9
-    );
+    let title = match scene.loading.test {
+        crate::scene::TestKind::Ucs => format!(
+            "{} — UCS {:.1} MPa, E {:.2} GPa",
+            scene.name,
+            out.results.ucs / MPA,
+            out.results.young_tangent / 1e9
+        ),
+        crate::scene::TestKind::Brazilian => format!(
+            "{} — Brazilian: tensile strength 2F/(πDt) = {:.1} MPa (axis: F/(D·t))",
+            scene.name,
+            brazilian_tensile_strength(out.results.ucs) / MPA
+        ),
+    };
     crate::plot::curve_png(&staging.path("curve.png"), &title, out)?;
     let pattern = failure_pattern(out);
     let p = &out.specimen.model.particles;
@@ -45,6 +52,11 @@ pub fn write_run(dir: &Path, scene: &Scene, out: &JobOutcome, wall_s: f64) -> Re
     std::fs::write(staging.path("scene.ron"), scene.to_ron_string())?;
     write_json(&staging.path("summary.json"), &summary(scene, out, wall_s))?;
     staging.commit()
+}
+
+/// The Brazilian tensile strength 2F/(πDt) from the peak platen stress F/(D·t), Pa.
+pub fn brazilian_tensile_strength(peak_platen_stress: f64) -> f64 {
+    2.0 * peak_platen_stress / std::f64::consts::PI
 }
 
 fn mean_radius(out: &JobOutcome) -> f64 {
@@ -139,7 +151,12 @@ impl Staging {
 pub struct Summary {
     pub scene: String,
     pub seed: u64,
+    /// The test: "Ucs" or "Brazilian".
+    pub test: String,
+    /// Peak platen stress F/(W·t), MPa: the UCS of a compression test.
     pub ucs_mpa: f64,
+    /// Brazilian tests only: 2·F_peak/(π·D·t), MPa.
+    pub tensile_strength_mpa: Option<f64>,
     pub young_gpa: f64,
     pub young_secant_gpa: f64,
     pub poisson: f64,
@@ -187,7 +204,10 @@ pub fn summary(scene: &Scene, out: &JobOutcome, wall_s: f64) -> Summary {
     Summary {
         scene: scene.name.clone(),
         seed: scene.seed,
+        test: format!("{:?}", scene.loading.test),
         ucs_mpa: r.ucs / MPA,
+        tensile_strength_mpa: (scene.loading.test == crate::scene::TestKind::Brazilian)
+            .then(|| brazilian_tensile_strength(r.ucs) / MPA),
         young_gpa: r.young_tangent / 1e9,
         young_secant_gpa: r.young_secant / 1e9,
         poisson: r.poisson,

@@ -362,6 +362,9 @@ pub enum TestKind {
     /// Uniaxial compression between rigid platens: bottom fixed, top driven down.
     #[default]
     Ucs,
+    /// Brazilian disc test: a disc of diameter `specimen.width_m` squeezed across a diameter
+    /// between flat platens; tensile strength 2F/(πDt) from the peak force.
+    Brazilian,
 }
 
 /// How the test is driven, recorded and stopped.
@@ -544,6 +547,13 @@ impl Scene {
             l.platen_balance_tolerance,
         )?;
         positive("loading.energy_ratio_tolerance", l.energy_ratio_tolerance)?;
+        if l.test == TestKind::Brazilian && (s.width_m - s.height_m).abs() > 1e-12 * s.width_m {
+            return bad(
+                "specimen.height_m",
+                format!("{}", s.height_m),
+                "a Brazilian disc is cut from a square: height_m must equal width_m (the diameter)",
+            );
+        }
         self.validate_joints(file)?;
         self.validate_dfn(file)?;
         if let Some(sw) = &self.sweep {

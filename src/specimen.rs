@@ -26,7 +26,7 @@ use crate::joints::{layered, JointLaw};
 use crate::measurement::average_stress;
 use crate::model::{Model, MAX_WALLS};
 use crate::particles::Particles;
-use crate::scene::{JointsSpec, Material, Scene, MPA};
+use crate::scene::{JointsSpec, Material, Scene, TestKind, MPA};
 use crate::solver::{Solver, TimeStep};
 use crate::walls::{Servo, Wall, WallRole};
 use glam::DVec2;
@@ -178,6 +178,24 @@ pub fn build(scene: &Scene, progress: &mut dyn FnMut(GenesisStage)) -> (Specimen
         progress,
     );
 
+    // A Brazilian disc is cut from the square packing: particles whose centres lie outside the
+    // inscribed circle go first, then the floaters (so the cut edge is cleaned too).
+    let disc_centre = DVec2::new(0.5 * w, 0.5 * h);
+    let disc_radius = 0.5 * w.min(h);
+    let inside_disc = |p: DVec2| match scene.loading.test {
+        TestKind::Brazilian => (p - disc_centre).length() <= disc_radius,
+        TestKind::Ucs => true,
+    };
+    let cut: Vec<usize> = (0..model.particles.len())
+        .filter(|&i| inside_disc(model.particles.body[i].pos))
+        .collect();
+    if cut.len() < model.particles.len() {
+        model.particles.reorder(&cut);
+        model.contacts.clear();
+        model.wall_shear = vec![[0.0; MAX_WALLS]; model.particles.len()];
+        solver.invalidate();
+        solver.prepare(&mut model);
+    }
     // Floaters out, particles renumbered in cell order.
     let coordination = model.coordination();
     let keep: Vec<bool> = coordination

@@ -1,0 +1,88 @@
+//! The Brazilian disc test against the elastic closed form.
+//!
+//! A disc of diameter D and thickness t squeezed across a diameter by a force F has, at its
+//! centre, σxx = −2F/(πDt) (tension, compression-positive convention) and σyy = 6F/(πDt)
+//! (Timoshenko & Goodier). The flat platens spread the load over a few grains, which changes the
+//! stresses near the platens but not at the centre.
+
+use glam::DVec2;
+use rockdem::loading::{run_ucs, Control};
+use rockdem::measurement::average_stress;
+use rockdem::output::brazilian_tensile_strength;
+use rockdem::scene::Scene;
+use rockdem::specimen::build;
+
+fn disc() -> Scene {
+    Scene::from_ron_str(
+        "Scene(version: 1, seed: 3, specimen: (width_m: 0.03, height_m: 0.03), \
+         loading: (test: Brazilian, platen_velocity_m_s: 0.05))",
+        "brazilian-test",
+    )
+    .unwrap()
+}
+
+/// Loaded elastically to F/(D·t) = 10 MPa (about a third of its peak), the middle of the disc
+/// (a square of side D/4, ~80 grains) carries the closed-form stresses. 20 %: the closed-form
+/// stresses vary by ~10 % over that square, and a region of ~80 grains samples its contacts with
+/// an error of the same size.
+#[test]
+fn the_disc_centre_carries_the_closed_form_stresses() {
+    let scene = disc();
+    let (mut s, mut solver) = build(&scene, &mut |_| {});
+    let d = s.width;
+    let mut platen = 0.0;
+    run_ucs(&mut s, &mut solver, &scene.loading, &mut |p| {
+        platen = p.row.stress;
+        if p.row.stress > 10e6 {
+            Control::Stop
+        } else {
+            Control::Continue
+        }
+    });
+    // Platen stress F/(D·t): 2F/(πDt) = 2·platen/π.
+    let unit = brazilian_tensile_strength(platen);
+    let (lo, hi) = s.model.extent();
+    let centre = 0.5 * (lo + hi);
+    let half = DVec2::splat(d / 8.0);
+    let sigma = average_stress(&s.model, centre - half, centre + half);
+    let sxx = sigma.x_axis.x;
+    let syy = sigma.y_axis.y;
+    eprintln!(
+        "centre: σxx/closed form {:.3}, σyy/closed form {:.3}",
+        sxx / -unit,
+        syy / (3.0 * unit)
+    );
+    assert!(
+        (sxx / -unit - 1.0).abs() < 0.2,
+        "σxx {sxx:e} Pa, closed form {:e}",
+        -unit
+    );
+    assert!(
+        (syy / (3.0 * unit) - 1.0).abs() < 0.2,
+        "σyy {syy:e} Pa, closed form {:e}",
+        3.0 * unit
+    );
+}
+
+/// The disc splits along the loaded diameter: most cracks lie within D/6 of it, and the tensile
+/// strength is read as 2F/(πDt) from the peak.
+#[test]
+fn the_disc_splits_along_its_loaded_diameter() {
+    let scene = disc();
+    let out = rockdem::job::run(&scene, &mut rockdem::job::Silent).unwrap();
+    let d = out.specimen.width;
+    let (lo, hi) = out.specimen.model.extent();
+    let axis = 0.5 * (lo.x + hi.x);
+    let cracks = &out.record.cracks;
+    let near = cracks
+        .iter()
+        .filter(|c| (c.pos.x - axis).abs() < d / 6.0)
+        .count();
+    assert!(
+        cracks.len() > 10 && near * 10 >= cracks.len() * 7,
+        "{near} of {} cracks near the axis",
+        cracks.len()
+    );
+    let sigma_t = brazilian_tensile_strength(out.results.ucs);
+    assert!(sigma_t > 1e6 && sigma_t < out.results.ucs);
+}
