@@ -81,11 +81,23 @@ pub fn run_from(
             (test, solver, cp.genesis_s, cp.test_s)
         }
         None => {
-            let (specimen, mut solver) = build(scene, &mut |s| observer.genesis(s));
+            let (mut specimen, mut solver) = build(scene, &mut |s| observer.genesis(s));
+            if scene.loading.test == TestKind::Biaxial {
+                solver.invalidate();
+                crate::loading::consolidate(
+                    &mut specimen,
+                    &mut solver,
+                    scene.loading.confining_stress_mpa * crate::scene::MPA,
+                    5.0 * scene.loading.platen_velocity_m_s,
+                    50_000,
+                );
+            }
             let mut test = match scene.loading.test {
                 // Both squeeze the specimen between the platens; they differ in the specimen's
                 // shape (genesis) and in what is read off the record.
-                TestKind::Ucs | TestKind::Brazilian => UcsTest::new(specimen, &scene.loading),
+                TestKind::Ucs | TestKind::Brazilian | TestKind::Biaxial => {
+                    UcsTest::new(specimen, &scene.loading)
+                }
             };
             solver.invalidate();
             solver.prepare(&mut test.specimen.model);

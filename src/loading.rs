@@ -1,6 +1,7 @@
 //! Laboratory loading tests driven on a specimen between two platens: the uniaxial compression
-//! test, and the Brazilian disc test (the same platen loading on a disc; see `specimen` for the
-//! disc and `output::brazilian_tensile_strength` for what is read off it).
+//! test, the Brazilian disc test (the same platen loading on a disc; see `specimen` for the disc
+//! and `output::brazilian_tensile_strength` for what is read off it), and the biaxial test (the
+//! side walls kept and servo-held at the confining stress, after `consolidate`).
 //!
 //! UCS: the bottom platen is fixed, the top platen moves down at the scene's speed after a linear
 //! start-up ramp. Every step the bond breaks become cracks in the log, each stamped with the axial
@@ -17,9 +18,10 @@ use crate::ae::Crack;
 use crate::bonds::CrackKind;
 use crate::model::Model;
 use crate::scene::Loading;
+use crate::scene::MPA;
 use crate::solver::Solver;
 use crate::specimen::Specimen;
-use crate::walls::{ramped_speed, WallRole};
+use crate::walls::{ramped_speed, Servo, WallRole};
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
 
@@ -38,6 +40,8 @@ pub struct CurveRow {
     pub stress_top: f64,
     /// Stress on the bottom platen, Pa.
     pub stress_bottom: f64,
+    /// Mean stress on the side walls, Pa (biaxial tests; 0 without side walls).
+    pub stress_lateral: f64,
     /// Rock-matrix cracks so far, by kind.
     pub cracks_tensile: usize,
     pub cracks_shear: usize,
@@ -116,6 +120,8 @@ pub struct UcsTest {
     w0: f64,
     top: usize,
     bottom: usize,
+    /// Side walls (left, right) of a biaxial test, held at `loading.confining_stress_mpa`.
+    sides: Option<(usize, usize)>,
     counts: [usize; 4],
     peak: f64,
     /// The stress of the last step, Pa.
@@ -135,8 +141,10 @@ impl UcsTest {
         };
         let top = slot(WallRole::TopPlaten);
         let bottom = slot(WallRole::BottomPlaten);
+        let find = |role| model.walls.iter().position(|w| w.role == role);
+        let sides = find(WallRole::Left).zip(find(WallRole::Right));
         let h0 = model.walls[top].point.y - model.walls[bottom].point.y;
-        let w0 = mean_x(model, &specimen.right_gauge) - mean_x(model, &specimen.left_gauge);
+        let w0 = Self::width_of(model, &specimen, sides);
         let t0 = model.time;
         Self {
             specimen,
@@ -149,10 +157,20 @@ impl UcsTest {
             w0,
             top,
             bottom,
+            sides,
             counts: [0; 4],
             peak: 0.0,
             stress: 0.0,
             stop: None,
+        }
+    }
+
+    /// The lateral extent the lateral strain is measured on: the side walls of a biaxial test,
+    /// else the particle gauges.
+    fn width_of(model: &Model, specimen: &Specimen, sides: Option<(usize, usize)>) -> f64 {
+        match sides {
+            Some((l, r)) => model.walls[r].point.x - model.walls[l].point.x,
+            None => mean_x(model, &specimen.right_gauge) - mean_x(model, &specimen.left_gauge),
         }
     }
 
@@ -175,6 +193,16 @@ impl UcsTest {
         let v = ramped_speed(loading.platen_velocity_m_s, self.steps, loading.ramp_steps);
         model.walls[self.top].vel = DVec2::new(0.0, -v);
         model.walls[self.bottom].vel = DVec2::ZERO;
+        let mut stress_lateral = 0.0;
+        if let Some((l, r)) = self.sides {
+            let height = model.walls[self.top].point.y - model.walls[self.bottom].point.y;
+            let servo = Servo {
+                target: loading.confining_stress_mpa * MPA,
+                relaxation: 0.2,
+                max_speed: 5.0 * loading.platen_velocity_m_s,
+            };
+            stress_lateral = hold_walls(model, solver, &[l, r], height, &servo);
+        }
         solver.step(model);
         self.steps += 1;
         let s_top = solver
@@ -193,8 +221,7 @@ impl UcsTest {
         let mut recorded = None;
         if self.steps.is_multiple_of(loading.record_every_steps) {
             let model = &self.specimen.model;
-            let w = mean_x(model, &self.specimen.right_gauge)
-                - mean_x(model, &self.specimen.left_gauge);
+            let w = Self::width_of(model, &self.specimen, self.sides);
             let row = CurveRow {
                 step: self.steps,
                 time_s: model.time - self.t0,
@@ -203,6 +230,7 @@ impl UcsTest {
                 stress,
                 stress_top: s_top,
                 stress_bottom: s_bottom,
+                stress_lateral,
                 cracks_tensile: self.counts[CrackKind::Tensile.index()],
                 cracks_shear: self.counts[CrackKind::Shear.index()],
                 cracks_joint_tensile: self.counts[CrackKind::JointTensile.index()],
@@ -251,6 +279,75 @@ impl UcsTest {
             thickness: self.specimen.model.particles.thickness,
         }
     }
+}
+
+/// Sets the velocity of each wall in `slots` from the servo, with the loaded length `length`
+/// (× thickness) as its area; returns the mean compressive stress on them (of the last step), Pa.
+fn hold_walls(
+    model: &mut Model,
+    solver: &Solver,
+    slots: &[usize],
+    length: f64,
+    servo: &Servo,
+) -> f64 {
+    let area = length * model.particles.thickness;
+    let dt = model.dt;
+    let mut sum = 0.0;
+    for &k in slots {
+        let wall = model.walls[k];
+        let load = solver.wall_load(k);
+        let stress = load.stress(wall.normal, area);
+        sum += stress;
+        model.walls[k].vel = servo.velocity(&wall, stress, area, load.stiffness, dt);
+    }
+    sum / slots.len().max(1) as f64
+}
+
+/// Brings all four walls of a specimen that still has its side walls to the isotropic stress
+/// `sigma`, Pa, by servo control (the consolidation before a biaxial test); stops once every wall
+/// is within 2 % for 200 steps, or after `max_steps`. Returns the steps taken.
+pub fn consolidate(
+    specimen: &mut Specimen,
+    solver: &mut Solver,
+    sigma: f64,
+    max_speed: f64,
+    max_steps: u64,
+) -> u64 {
+    let model = &mut specimen.model;
+    let slot = |m: &Model, role| m.walls.iter().position(|w| w.role == role);
+    let (Some(b), Some(t), Some(l), Some(r)) = (
+        slot(model, WallRole::BottomPlaten),
+        slot(model, WallRole::TopPlaten),
+        slot(model, WallRole::Left),
+        slot(model, WallRole::Right),
+    ) else {
+        return 0;
+    };
+    let servo = Servo {
+        target: sigma,
+        relaxation: 0.2,
+        max_speed,
+    };
+    let mut calm = 0;
+    let mut steps = 0;
+    while steps < max_steps && calm < 200 {
+        let width = model.walls[r].point.x - model.walls[l].point.x;
+        let height = model.walls[t].point.y - model.walls[b].point.y;
+        let lateral = hold_walls(model, solver, &[l, r], height, &servo);
+        let axial = hold_walls(model, solver, &[b, t], width, &servo);
+        let close = |s: f64| (s - sigma).abs() <= 0.02 * sigma.max(1e3);
+        calm = if steps > 0 && close(lateral) && close(axial) {
+            calm + 1
+        } else {
+            0
+        };
+        solver.step(model);
+        steps += 1;
+    }
+    for w in &mut model.walls {
+        w.vel = DVec2::ZERO;
+    }
+    steps
 }
 
 /// Runs a uniaxial compression test on the specimen (genesis output) to its end.

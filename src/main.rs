@@ -362,6 +362,7 @@ fn cmd_run(
         match scene.loading.test {
             rockdem::scene::TestKind::Ucs => "UCS",
             rockdem::scene::TestKind::Brazilian => "peak F/(D·t)",
+            rockdem::scene::TestKind::Biaxial => "peak σ1",
         },
         r.ucs / MPA,
         r.young_tangent / 1e9,

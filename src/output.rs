@@ -35,6 +35,13 @@ pub fn write_run(dir: &Path, scene: &Scene, out: &JobOutcome, wall_s: f64) -> Re
             scene.name,
             brazilian_tensile_strength(out.results.ucs) / MPA
         ),
+        crate::scene::TestKind::Biaxial => format!(
+            "{} — biaxial at σ3 = {:.1} MPa: peak σ1 {:.1} MPa, E {:.2} GPa",
+            scene.name,
+            scene.loading.confining_stress_mpa,
+            out.results.ucs / MPA,
+            out.results.young_tangent / 1e9
+        ),
     };
     crate::plot::curve_png(&staging.path("curve.png"), &title, out)?;
     let pattern = failure_pattern(out);
@@ -157,6 +164,9 @@ pub struct Summary {
     pub ucs_mpa: f64,
     /// Brazilian tests only: 2·F_peak/(π·D·t), MPa.
     pub tensile_strength_mpa: Option<f64>,
+    /// Biaxial tests only: the confining stress σ3 held on the side walls, MPa (ucs_mpa is then
+    /// the peak σ1).
+    pub confining_stress_mpa: Option<f64>,
     pub young_gpa: f64,
     pub young_secant_gpa: f64,
     pub poisson: f64,
@@ -208,6 +218,8 @@ pub fn summary(scene: &Scene, out: &JobOutcome, wall_s: f64) -> Summary {
         ucs_mpa: r.ucs / MPA,
         tensile_strength_mpa: (scene.loading.test == crate::scene::TestKind::Brazilian)
             .then(|| brazilian_tensile_strength(r.ucs) / MPA),
+        confining_stress_mpa: (scene.loading.test == crate::scene::TestKind::Biaxial)
+            .then_some(scene.loading.confining_stress_mpa),
         young_gpa: r.young_tangent / 1e9,
         young_secant_gpa: r.young_secant / 1e9,
         poisson: r.poisson,
@@ -271,6 +283,7 @@ pub fn write_curve(path: &Path, curve: &[CurveRow]) -> Result<()> {
         "cracks_joint_shear",
         "stress_top_mpa",
         "stress_bottom_mpa",
+        "stress_lateral_mpa",
         "kinetic_energy_j",
         "strain_energy_j",
     ])?;
@@ -287,6 +300,7 @@ pub fn write_curve(path: &Path, curve: &[CurveRow]) -> Result<()> {
             r.cracks_joint_shear.to_string(),
             format!("{:.6}", r.stress_top / MPA),
             format!("{:.6}", r.stress_bottom / MPA),
+            format!("{:.6}", r.stress_lateral / MPA),
             format!("{:.6e}", r.kinetic_energy),
             format!("{:.6e}", r.strain_energy),
         ])?;

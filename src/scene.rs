@@ -365,6 +365,9 @@ pub enum TestKind {
     /// Brazilian disc test: a disc of diameter `specimen.width_m` squeezed across a diameter
     /// between flat platens; tensile strength 2F/(πDt) from the peak force.
     Brazilian,
+    /// Biaxial compression: the side walls stay and a servo holds them at
+    /// `loading.confining_stress_mpa` while the top platen is driven down.
+    Biaxial,
 }
 
 /// How the test is driven, recorded and stopped.
@@ -373,6 +376,8 @@ pub enum TestKind {
 pub struct Loading {
     /// The test. Default Ucs.
     pub test: TestKind,
+    /// Confining stress σ3 held on the side walls by a servo, MPa (Biaxial only). Default 0.
+    pub confining_stress_mpa: f64,
     /// Top-platen speed, m/s (positive: closing). Default 0.1 (axial strain rate 1/s on 100 mm).
     pub platen_velocity_m_s: f64,
     /// Steps over which the platen speed ramps linearly from 0. Default 2000.
@@ -396,6 +401,7 @@ impl Default for Loading {
     fn default() -> Self {
         Self {
             test: TestKind::Ucs,
+            confining_stress_mpa: 0.0,
             platen_velocity_m_s: 0.1,
             ramp_steps: 2000,
             stop_fraction: 0.7,
@@ -547,6 +553,7 @@ impl Scene {
             l.platen_balance_tolerance,
         )?;
         positive("loading.energy_ratio_tolerance", l.energy_ratio_tolerance)?;
+        non_negative("loading.confining_stress_mpa", l.confining_stress_mpa)?;
         if l.test == TestKind::Brazilian && (s.width_m - s.height_m).abs() > 1e-12 * s.width_m {
             return bad(
                 "specimen.height_m",

@@ -184,7 +184,7 @@ pub fn build(scene: &Scene, progress: &mut dyn FnMut(GenesisStage)) -> (Specimen
     let disc_radius = 0.5 * w.min(h);
     let inside_disc = |p: DVec2| match scene.loading.test {
         TestKind::Brazilian => (p - disc_centre).length() <= disc_radius,
-        TestKind::Ucs => true,
+        TestKind::Ucs | TestKind::Biaxial => true,
     };
     let cut: Vec<usize> = (0..model.particles.len())
         .filter(|&i| inside_disc(model.particles.body[i].pos))
@@ -305,10 +305,20 @@ pub fn build(scene: &Scene, progress: &mut dyn FnMut(GenesisStage)) -> (Specimen
     }
 
     progress(GenesisStage::Settling);
-    model.remove_walls(&[WallRole::Left, WallRole::Right]);
+    if scene.loading.test == TestKind::Biaxial {
+        // The side walls stay as the confinement, frictionless, their shear history cleared.
+        for h in &mut model.wall_shear {
+            *h = [0.0; MAX_WALLS];
+        }
+    } else {
+        model.remove_walls(&[WallRole::Left, WallRole::Right]);
+    }
     for wall in &mut model.walls {
         wall.vel = DVec2::ZERO;
-        wall.law.friction = mat.platen_friction;
+        wall.law.friction = match wall.role {
+            WallRole::BottomPlaten | WallRole::TopPlaten => mat.platen_friction,
+            WallRole::Left | WallRole::Right => 0.0,
+        };
     }
     solver.invalidate();
     for _ in 0..SETTLE_STEPS {
