@@ -43,7 +43,12 @@ pub fn write_run(dir: &Path, scene: &Scene, out: &JobOutcome, wall_s: f64) -> Re
             out.results.young_tangent / 1e9
         ),
     };
-    crate::plot::curve_png(&staging.path("curve.png"), &title, out)?;
+    let peak_label = match scene.loading.test {
+        crate::scene::TestKind::Ucs => "UCS",
+        crate::scene::TestKind::Brazilian => "peak F/(D·t)",
+        crate::scene::TestKind::Biaxial => "peak σ1",
+    };
+    crate::plot::curve_png(&staging.path("curve.png"), &title, peak_label, out)?;
     let pattern = failure_pattern(out);
     let p = &out.specimen.model.particles;
     crate::plot::cracks_png(

@@ -48,7 +48,8 @@ fn err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
 }
 
 /// Stress–strain (axial and lateral) with AE events per step window as bars on a second axis.
-pub fn curve_png(path: &Path, title: &str, out: &JobOutcome) -> Result<()> {
+/// `peak_label` names the peak stress line ("UCS", "peak σ1", …).
+pub fn curve_png(path: &Path, title: &str, peak_label: &str, out: &JobOutcome) -> Result<()> {
     register_font();
     let curve = &out.record.curve;
     let r = &out.results;
@@ -128,7 +129,7 @@ pub fn curve_png(path: &Path, title: &str, out: &JobOutcome) -> Result<()> {
         .legend(|(x, y)| {
             PathElement::new([(x, y), (x + 20, y)], RGBColor(0, 130, 70).stroke_width(2))
         });
-    let mut marks = vec![(r.ucs / MPA, "UCS".to_string(), RED)];
+    let mut marks = vec![(r.ucs / MPA, peak_label.to_string(), RED)];
     if let Some(cis) = r.cis {
         marks.push((cis / MPA, "CIS".into(), RGBColor(230, 140, 0)));
     }
