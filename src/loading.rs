@@ -283,7 +283,7 @@ impl UcsTest {
 
 /// Sets the velocity of each wall in `slots` from the servo, with the loaded length `length`
 /// (× thickness) as its area; returns the mean compressive stress on them (of the last step), Pa.
-fn hold_walls(
+pub(crate) fn hold_walls(
     model: &mut Model,
     solver: &Solver,
     slots: &[usize],

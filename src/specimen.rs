@@ -23,6 +23,7 @@
 use crate::bonds::{bond_section, ContactBond, StrengthDistribution};
 use crate::contacts::{series, LinearLaw};
 use crate::joints::{layered, JointLaw};
+use crate::loading::hold_walls;
 use crate::measurement::average_stress;
 use crate::model::{Model, MAX_WALLS};
 use crate::particles::Particles;
@@ -280,16 +281,9 @@ pub fn build(scene: &Scene, progress: &mut dyn FnMut(GenesisStage)) -> (Specimen
         wall.law = wall_law_of(1.0);
     }
 
-    let left = model.wall(WallRole::Left).map(|w| w.point.x).unwrap_or(0.0);
-    let right = model.wall(WallRole::Right).map(|w| w.point.x).unwrap_or(w);
-    let bottom = model
-        .wall(WallRole::BottomPlaten)
-        .map(|w| w.point.y)
-        .unwrap_or(0.0);
-    let top = model
-        .wall(WallRole::TopPlaten)
-        .map(|w| w.point.y)
-        .unwrap_or(h);
+    let (corner_lo, corner_hi) = box_corners(&model);
+    let (left, bottom) = (corner_lo.x, corner_lo.y);
+    let (right, top) = (corner_hi.x, corner_hi.y);
     let width = right - left;
     let height = top - bottom;
     let porosity = 1.0 - model.particles.solid_area() / (width * height);
@@ -419,19 +413,22 @@ fn install_isotropic_stress(
         relaxation: 0.2,
         max_speed,
     };
+    let slots_of = |m: &Model, platens: bool| -> Vec<usize> {
+        (0..m.walls.len())
+            .filter(|&k| {
+                let platen = matches!(
+                    m.walls[k].role,
+                    WallRole::BottomPlaten | WallRole::TopPlaten
+                );
+                platen == platens
+            })
+            .collect()
+    };
+    let (platens, sides) = (slots_of(model, true), slots_of(model, false));
     for _ in 0..SERVO_HOLD_STEPS {
         let (lo, hi) = box_of(model);
-        let dt = model.dt;
-        for slot in 0..model.walls.len() {
-            let wall = model.walls[slot];
-            let area = match wall.role {
-                WallRole::BottomPlaten | WallRole::TopPlaten => (hi.x - lo.x) * t,
-                WallRole::Left | WallRole::Right => (hi.y - lo.y) * t,
-            };
-            let load = solver.wall_load(slot);
-            let stress = load.stress(wall.normal, area);
-            model.walls[slot].vel = servo.velocity(&wall, stress, area, load.stiffness, dt);
-        }
+        hold_walls(model, solver, &platens, hi.x - lo.x, &servo);
+        hold_walls(model, solver, &sides, hi.y - lo.y, &servo);
         solver.step(model);
     }
     for w in &mut model.walls {
