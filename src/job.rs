@@ -7,6 +7,7 @@
 use crate::loading::{Control, Progress, TestRecord, UcsTest};
 use crate::measurement::{analyse, CompressionResults};
 use crate::scene::{Scene, TestKind};
+use crate::snapshot::Snapshot;
 use crate::specimen::{build, solver_for, GenesisStage, Specimen};
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
@@ -15,6 +16,8 @@ use std::time::Instant;
 pub struct JobOutcome {
     pub specimen: Specimen,
     pub record: TestRecord,
+    /// The state at the end of the test, for pictures.
+    pub snapshot: Snapshot,
     pub results: CompressionResults,
     pub warnings: Vec<String>,
     /// Wall-clock seconds of genesis and of the test (summed over resumed parts).
@@ -56,6 +59,13 @@ pub trait JobObserver {
         false
     }
     fn save(&mut self, _checkpoint: &Checkpoint) {}
+    /// Test steps between snapshots (`None`: none are taken). A snapshot is taken whenever the
+    /// test step is a multiple of it, so a resumed job takes the same ones.
+    fn snapshot_interval(&self) -> Option<u64> {
+        None
+    }
+    /// Receives each snapshot; must not hold the solver up for long (hand it to another thread).
+    fn snapshot(&mut self, _snapshot: Snapshot) {}
 }
 
 /// An observer that watches nothing.
@@ -115,8 +125,18 @@ pub fn run_from(
     }
     let t1 = Instant::now();
     let steps_before = test.steps;
+    let snapshot_every = observer.snapshot_interval().filter(|&n| n > 0);
+    if snapshot_every.is_some() && test.steps == 0 {
+        observer.snapshot(test.snapshot());
+    }
     while test.stop.is_none() {
-        let Some(row) = test.step(&mut solver) else {
+        let row = test.step(&mut solver);
+        if let Some(n) = snapshot_every {
+            if test.steps % n == 0 {
+                observer.snapshot(test.snapshot());
+            }
+        }
+        let Some(row) = row else {
             continue;
         };
         let answer = observer.test(Progress {
@@ -139,6 +159,7 @@ pub fn run_from(
     }
     let part_s = t1.elapsed().as_secs_f64();
     let record = test.record();
+    let snapshot = test.snapshot();
     let results = analyse(&record);
     let mut warnings = results.warnings(
         scene.loading.platen_balance_tolerance,
@@ -157,6 +178,7 @@ pub fn run_from(
     Ok(JobOutcome {
         specimen: test.specimen,
         record,
+        snapshot,
         results,
         warnings,
         genesis_s,

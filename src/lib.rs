@@ -18,10 +18,13 @@ pub mod model;
 pub mod particles;
 pub mod pattern;
 pub mod scene;
+pub mod snapshot;
 pub mod solver;
 pub mod specimen;
 pub mod sweep;
 pub mod walls;
 
 pub mod output;
+pub mod palette;
 pub mod plot;
+pub mod render;

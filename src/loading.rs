@@ -111,6 +111,8 @@ pub struct UcsTest {
     pub loading: Loading,
     pub curve: Vec<CurveRow>,
     pub cracks: Vec<Crack>,
+    /// Particle centres at the start of the test (displacements are measured from these), m.
+    pub start_positions: Vec<DVec2>,
     /// Test steps taken.
     pub steps: u64,
     /// Model time at the start of the test, s.
@@ -146,7 +148,9 @@ impl UcsTest {
         let h0 = model.walls[top].point.y - model.walls[bottom].point.y;
         let w0 = Self::width_of(model, &specimen, sides);
         let t0 = model.time;
+        let start_positions = model.particles.body.iter().map(|b| b.pos).collect();
         Self {
+            start_positions,
             specimen,
             loading: loading.clone(),
             curve: Vec::new(),
@@ -268,6 +272,34 @@ impl UcsTest {
     }
 
     /// The record of the test so far.
+    /// A picture's worth of the test now (see `snapshot`). The camera box is the specimen's box
+    /// at the start of the test, so every snapshot of one test is drawn to the same scale.
+    pub fn snapshot(&self) -> crate::snapshot::Snapshot {
+        let model = &self.specimen.model;
+        let r = &model.particles.radius;
+        let mut lo = DVec2::splat(f64::INFINITY);
+        let mut hi = DVec2::splat(f64::NEG_INFINITY);
+        for (x, r) in self.start_positions.iter().zip(r) {
+            lo = lo.min(*x - DVec2::splat(*r));
+            hi = hi.max(*x + DVec2::splat(*r));
+        }
+        if self.start_positions.is_empty() {
+            (lo, hi) = model.extent();
+        }
+        crate::snapshot::Snapshot::capture(
+            model,
+            &self.cracks,
+            &self.start_positions,
+            (lo, hi),
+            crate::snapshot::Clock {
+                step: self.steps,
+                time_s: model.time - self.t0,
+                strain_axial: self.strain_axial(),
+                stress_axial: self.stress,
+            },
+        )
+    }
+
     pub fn record(&self) -> TestRecord {
         TestRecord {
             curve: self.curve.clone(),

@@ -7,7 +7,11 @@ use rockdem::calibrate::{calibrate, Targets};
 use rockdem::job::{self, JobError, JobObserver};
 use rockdem::loading::{Control, Progress};
 use rockdem::output::{self, Staging};
+use rockdem::render::files::{render_runs, write_picture, LabelledRun, Sheet, FAILURE_FILE};
+use rockdem::render::frames::FrameWriter;
+use rockdem::render::{ColorMap, Layers, Offscreen, Style};
 use rockdem::scene::{Scene, SceneError, MPA};
+use rockdem::snapshot::Field;
 use rockdem::specimen::GenesisStage;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -40,8 +44,10 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Run the scene's test and write summary.json, curve.csv, cracks.csv, ae.csv, curve.png and
-    /// cracks.png into DIR (all of them, or none: a failed run leaves only DIR.partial).
+    /// Run the scene's test and write summary.json, curve.csv, cracks.csv, ae.csv, curve.png,
+    /// cracks.png, final.snap and failure.png (the specimen at the end, rendered) into DIR — all
+    /// of them, or none: a failed run leaves only DIR.partial. With --frames N, also
+    /// DIR/frames/frame_NNNNNN.png every N steps and DIR/frames/frames.csv.
     Run {
         /// The scene file (RON).
         scene: PathBuf,
@@ -59,6 +65,27 @@ enum Command {
         /// starting over; the result is identical to an uninterrupted run.
         #[arg(long)]
         resume: bool,
+        /// Write a rendered frame every N test steps into DIR/frames (e.g. 500 for a few hundred
+        /// frames of the Heishan test). Rendering runs beside the solver, fed with snapshots.
+        #[arg(long, value_name = "N")]
+        frames: Option<u64>,
+        /// Write no pictures from the GPU (failure.png, frames): for machines without a driver.
+        #[arg(long)]
+        no_render: bool,
+        #[command(flatten)]
+        render: RenderArgs,
+    },
+    /// Draw saved states again, with other layers, colours, size or zoom. PATH is a snapshot
+    /// (final.snap), a run folder (draws its final.snap) or a sweep folder (draws every
+    /// scenario at one camera and scale, and a contact sheet).
+    Render {
+        path: PathBuf,
+        /// Output PNG (default: render.png in the run folder, or beside the snapshot; for a
+        /// sweep, the sheet's name; each scenario gets render.png).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        #[command(flatten)]
+        render: RenderArgs,
     },
     /// Scale stiffness and bond strengths until UCS and E match targets; writes the calibrated
     /// scene (calibrated.ron), a log of every iteration (calibration.csv) and the final run.
@@ -105,9 +132,109 @@ enum Command {
         /// e.g. 0.0005 makes a third of the contacts joint contacts.
         #[arg(long)]
         joint_spacing: Option<f64>,
+        /// Time the renderer instead: frames of a synthetic bonded packing of --particles disks
+        /// with 5 % of its bonds broken, at --size pixels, on the machine's adapter.
+        #[arg(long)]
+        render: bool,
+        /// Picture size for --render, pixels on the long side.
+        #[arg(long, default_value_t = 1024)]
+        size: u32,
+        /// Frames timed with --render.
+        #[arg(long, default_value_t = 20)]
+        frames: usize,
     },
     /// Parse and validate a scene without running it.
     Check { scene: PathBuf },
+}
+
+/// How pictures are drawn (run, render).
+#[derive(clap::Args, Clone, Debug)]
+struct RenderArgs {
+    /// Pixels on the long side of the specimen view (a legend strip is added below it).
+    #[arg(long, default_value_t = 1024)]
+    size: u32,
+    /// Layers to draw, comma-separated: particles, bonds, cracks (all kinds) or tensile, shear,
+    /// joint-tensile, joint-shear; joints; walls.
+    #[arg(long, default_value = "particles,cracks,joints,walls", value_parser = parse_layers)]
+    layers: Layers,
+    /// Colour particles by a field: none, displacement, mean-stress, broken-bonds.
+    #[arg(long, default_value = "none", value_parser = rockdem::render::parse_field)]
+    color_by: Field,
+    /// Colour map: viridis, magma, turbo, coolwarm, yellow-red, greys (default: coolwarm for
+    /// mean stress, yellow-red for broken bonds, viridis otherwise).
+    #[arg(long, value_parser = ColorMap::parse)]
+    colormap: Option<ColorMap>,
+    /// Colour range of the field, in the legend's unit (mm, MPa, count): LO,HI. Default: from
+    /// the values (99.5th percentile).
+    #[arg(long, value_parser = parse_pair, value_name = "LO,HI")]
+    range: Option<(f64, f64)>,
+    /// Show only this window of the specimen, m: X0,Y0,X1,Y1.
+    #[arg(long, value_parser = parse_zoom, value_name = "X0,Y0,X1,Y1")]
+    zoom: Option<[f64; 4]>,
+    /// No legend strip (info line, crack kinds, scale bar, colour bar).
+    #[arg(long)]
+    no_legend: bool,
+    /// No darker disk rims.
+    #[arg(long)]
+    no_outlines: bool,
+}
+
+impl RenderArgs {
+    fn style(&self) -> Style {
+        Style {
+            long_side_px: self.size.clamp(16, 8192),
+            layers: self.layers,
+            field: self.color_by,
+            colormap: self
+                .colormap
+                .unwrap_or_else(|| ColorMap::for_field(self.color_by)),
+            field_range: self
+                .range
+                .map(|(lo, hi)| (lo / self.color_by.scale(), hi / self.color_by.scale())),
+            zoom: self.zoom,
+            outlines: !self.no_outlines,
+            legend: !self.no_legend,
+            title: None,
+        }
+    }
+}
+
+fn parse_layers(s: &str) -> Result<Layers, String> {
+    Layers::parse(s)
+}
+
+fn parse_numbers<const N: usize>(s: &str) -> Result<[f64; N], String> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|p| p.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|e| format!("`{s}`: {e}"))?;
+    let a: [f64; N] = v
+        .try_into()
+        .map_err(|_| format!("`{s}`: expected {N} comma-separated numbers"))?;
+    if a.iter().all(|x| x.is_finite()) {
+        Ok(a)
+    } else {
+        Err(format!("`{s}`: numbers must be finite"))
+    }
+}
+
+fn parse_pair(s: &str) -> Result<(f64, f64), String> {
+    let [lo, hi] = parse_numbers::<2>(s)?;
+    if hi > lo {
+        Ok((lo, hi))
+    } else {
+        Err(format!("`{s}`: HI must be above LO"))
+    }
+}
+
+fn parse_zoom(s: &str) -> Result<[f64; 4], String> {
+    let z = parse_numbers::<4>(s)?;
+    if z[2] != z[0] && z[3] != z[1] {
+        Ok(z)
+    } else {
+        Err(format!("`{s}`: the window has no area"))
+    }
 }
 
 /// Bad input: reported with exit status 2.
@@ -132,6 +259,11 @@ enum InputError {
     NoDfn(String),
 }
 
+/// The results are written but a picture is not (no adapter, or drawing failed): exit status 3.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}\nthe results are written; pictures (failure.png, frames) are missing — re-draw them with `rockdem render` once a driver is installed")]
+struct PicturesMissing(String);
+
 fn main() {
     let cli = Cli::parse();
     if let Some(n) = cli.threads {
@@ -150,7 +282,22 @@ fn main() {
             seed,
             checkpoint_every_s,
             resume,
-        } => cmd_run(scene, out, *seed, *checkpoint_every_s, *resume, cli.quiet),
+            frames,
+            no_render,
+            render,
+        } => cmd_run(
+            scene,
+            out,
+            RunOptions {
+                seed: *seed,
+                checkpoint_every_s: *checkpoint_every_s,
+                resume: *resume,
+                frames: *frames,
+                style: (!*no_render).then(|| render.style()),
+            },
+            cli.quiet,
+        ),
+        Command::Render { path, out, render } => cmd_render(path, out.as_deref(), &render.style()),
         Command::Calibrate {
             scene,
             target,
@@ -162,7 +309,16 @@ fn main() {
             particles,
             steps,
             joint_spacing,
-        } => cmd_bench(*particles, *steps, *joint_spacing),
+            render,
+            size,
+            frames,
+        } => {
+            if *render {
+                cmd_bench_render(*particles, *size, *frames)
+            } else {
+                cmd_bench(*particles, *steps, *joint_spacing)
+            }
+        }
         Command::Sweep { scene, out } => cmd_sweep(scene, out, cli.quiet),
         Command::Dfn { scene, out } => cmd_dfn(scene, out),
         Command::Check { scene } => load_scene(scene).map(|s| {
@@ -173,6 +329,7 @@ fn main() {
         let code = match e.downcast_ref::<InputError>() {
             Some(InputError::Job(JobError::Interrupted { .. })) => 130,
             Some(_) => 2,
+            None if e.downcast_ref::<PicturesMissing>().is_some() => 3,
             None => 1,
         };
         eprintln!("error: {e:#}");
@@ -195,6 +352,7 @@ struct Bar {
     checkpoint: Option<(PathBuf, Duration)>,
     last_save: Instant,
     interrupt: Option<Arc<AtomicBool>>,
+    frames: Option<(FrameWriter, u64)>,
 }
 
 impl Bar {
@@ -215,6 +373,7 @@ impl Bar {
             checkpoint: None,
             last_save: Instant::now(),
             interrupt: None,
+            frames: None,
         }
     }
     fn finish(&self) {
@@ -267,6 +426,15 @@ impl JobObserver for Bar {
             eprintln!("warning: checkpoint not saved: {e:#}");
         }
     }
+    fn snapshot_interval(&self) -> Option<u64> {
+        self.frames.as_ref().map(|(_, n)| *n)
+    }
+    fn snapshot(&mut self, snapshot: rockdem::snapshot::Snapshot) {
+        if let Some((writer, _)) = &mut self.frames {
+            // A stopped render thread reports its error when the run ends.
+            writer.send(snapshot);
+        }
+    }
 }
 
 fn save_checkpoint(path: &Path, checkpoint: &job::Checkpoint) -> Result<()> {
@@ -298,26 +466,57 @@ fn load_checkpoint(path: &Path, scene: &Scene) -> Result<job::Checkpoint, InputE
     Ok(cp)
 }
 
-fn cmd_run(
-    path: &Path,
-    dir: &Path,
+struct RunOptions {
     seed: Option<u64>,
     checkpoint_every_s: f64,
     resume: bool,
-    quiet: bool,
-) -> Result<()> {
+    frames: Option<u64>,
+    /// How to draw failure.png and frames; `None`: no pictures.
+    style: Option<Style>,
+}
+
+/// Opens the renderer for pictures, saying which adapter draws them; on failure says why and
+/// that the run goes on without pictures.
+fn open_renderer() -> Result<Offscreen, String> {
+    match Offscreen::new() {
+        Ok(r) => {
+            eprintln!("rendering on {}", r.ctx.describe());
+            Ok(r)
+        }
+        Err(e) => {
+            eprintln!(
+                "warning: {e}\n  the test still runs and writes its results, without pictures"
+            );
+            Err(e.to_string())
+        }
+    }
+}
+
+fn cmd_run(path: &Path, dir: &Path, opts: RunOptions, quiet: bool) -> Result<()> {
     let mut scene = load_scene(path)?;
-    if let Some(s) = seed {
+    if let Some(s) = opts.seed {
         scene.seed = s;
     }
-    let mut partial = dir.as_os_str().to_owned();
-    partial.push(".partial");
-    let checkpoint_path = PathBuf::from(partial).join("checkpoint.bin");
-    let start = if resume {
+    let checkpoint_path = Staging::staging_dir(dir).join("checkpoint.bin");
+    let start = if opts.resume {
         Some(load_checkpoint(&checkpoint_path, &scene)?)
     } else {
         None
     };
+    // A fresh run clears what an older one left in DIR.partial; a resumed one keeps its frames.
+    let staging = if opts.resume {
+        Staging::reuse(dir)?
+    } else {
+        Staging::new(dir)?
+    };
+    let mut renderer = None;
+    let mut render_error = None;
+    if opts.style.is_some() {
+        match open_renderer() {
+            Ok(r) => renderer = Some(r),
+            Err(e) => render_error = Some(e),
+        }
+    }
     let t0 = Instant::now();
     let mut bar = Bar::new(quiet, &scene.name);
     let interrupt = Arc::new(AtomicBool::new(false));
@@ -333,14 +532,39 @@ fn cmd_run(
     bar.interrupt = Some(interrupt);
     bar.checkpoint = Some((
         checkpoint_path.clone(),
-        if checkpoint_every_s > 0.0 {
-            Duration::from_secs_f64(checkpoint_every_s)
+        if opts.checkpoint_every_s > 0.0 {
+            Duration::from_secs_f64(opts.checkpoint_every_s)
         } else {
             Duration::MAX
         },
     ));
+    if let (Some(n), Some(style)) = (opts.frames.filter(|&n| n > 0), &opts.style) {
+        if let Some(r) = renderer.take() {
+            let from_step = start.as_ref().map_or(0, |cp| cp.test.steps);
+            let writer =
+                FrameWriter::start(r, &staging.path("frames"), style.clone(), n, from_step)?;
+            bar.frames = Some((writer, n));
+        }
+    }
     let result = job::run_from(&scene, start, &mut bar);
     bar.finish();
+    if let Some((writer, _)) = bar.frames.take() {
+        match writer.finish() {
+            Ok((stats, r)) => {
+                if stats.frames > 0 {
+                    eprintln!(
+                        "{} frames in {}: {:.0} ms each to draw, {:.0} ms to write",
+                        stats.frames,
+                        staging.path("frames").display(),
+                        1e3 * stats.render_s / stats.frames as f64,
+                        1e3 * stats.write_s / stats.frames as f64
+                    );
+                }
+                renderer = Some(r);
+            }
+            Err(e) => render_error = Some(format!("frames: {e:#}")),
+        }
+    }
     if let Err(JobError::Interrupted { step }) = &result {
         eprintln!(
             "interrupted at test step {step}; the test is saved in {}. Continue it with:\n  rockdem run {} --out {} --resume",
@@ -354,7 +578,16 @@ fn cmd_run(
     for w in &out.warnings {
         eprintln!("warning: {w}");
     }
-    let written = output::write_run(dir, &scene, &out, wall_s)?;
+    let written = output::write_run_into(staging, &scene, &out, wall_s)?;
+    if let (Some(r), Some(style)) = (renderer.as_mut(), &opts.style) {
+        let style = Style {
+            title: Some(picture_title(&scene, &out)),
+            ..style.clone()
+        };
+        if let Err(e) = write_picture(r, &out.snapshot, &style, &written.join(FAILURE_FILE)) {
+            render_error = Some(format!("failure.png: {e:#}"));
+        }
+    }
     let r = &out.results;
     println!(
         "{}: {} {:.1} MPa, E {:.2} GPa, ν {:.3}, CIS {}, CDS {}, cracks {} tensile / {} shear, {} particles, {} steps in {:.1} s ({:.2e} particle-steps/s)\nresults in {}",
@@ -383,7 +616,106 @@ fn cmd_run(
             output::brazilian_tensile_strength(out.results.ucs) / MPA
         );
     }
+    match render_error {
+        Some(e) => Err(PicturesMissing(e).into()),
+        None => Ok(()),
+    }
+}
+
+/// The title line of a run's failure picture: the scene and its headline result.
+fn picture_title(scene: &Scene, out: &job::JobOutcome) -> String {
+    let peak = out.results.ucs / MPA;
+    match scene.loading.test {
+        rockdem::scene::TestKind::Ucs => format!("{}: UCS {peak:.1} MPa", scene.name),
+        rockdem::scene::TestKind::Brazilian => format!(
+            "{}: σt {:.1} MPa",
+            scene.name,
+            output::brazilian_tensile_strength(out.results.ucs) / MPA
+        ),
+        rockdem::scene::TestKind::Biaxial => format!(
+            "{}: σ3 {:.0} MPa, peak σ1 {peak:.1} MPa",
+            scene.name, scene.loading.confining_stress_mpa
+        ),
+    }
+}
+
+fn cmd_render(path: &Path, out: Option<&Path>, style: &Style) -> Result<()> {
+    let snapshot_file = if path.is_dir() {
+        path.join(output::SNAPSHOT_FILE)
+    } else {
+        path.to_path_buf()
+    };
+    if snapshot_file.is_file() {
+        let snap = output::load_snapshot(&snapshot_file)?;
+        let target = match out {
+            Some(p) => p.to_path_buf(),
+            None => snapshot_file.with_file_name("render.png"),
+        };
+        let mut r = Offscreen::new().map_err(|e| anyhow::anyhow!("{e}"))?;
+        eprintln!("rendering on {}", r.ctx.describe());
+        write_picture(&mut r, &snap, style, &target)?;
+        println!("{}", target.display());
+        return Ok(());
+    }
+    if !path.is_dir() {
+        anyhow::bail!("{}: no such snapshot or folder", path.display());
+    }
+    // A sweep (or any folder of runs): every subfolder with a saved snapshot.
+    let mut runs: Vec<LabelledRun> = std::fs::read_dir(path)
+        .with_context(|| format!("cannot read {}", path.display()))?
+        .filter_map(|e| e.ok())
+        .map(|e| e.path())
+        .filter(|p| p.join(output::SNAPSHOT_FILE).is_file())
+        .map(|dir| LabelledRun {
+            label: dir
+                .file_name()
+                .unwrap_or_default()
+                .to_string_lossy()
+                .into_owned(),
+            dir,
+        })
+        .collect();
+    if runs.is_empty() {
+        anyhow::bail!(
+            "{}: neither a snapshot, nor a run folder with {}, nor a folder of such runs",
+            path.display(),
+            output::SNAPSHOT_FILE
+        );
+    }
+    runs.sort_by(|a, b| a.dir.cmp(&b.dir));
+    let sheet = out
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| path.join("render_sheet.png"));
+    let mut r = Offscreen::new().map_err(|e| anyhow::anyhow!("{e}"))?;
+    eprintln!("rendering on {}", r.ctx.describe());
+    let title = format!("{}: {}", path.display(), legend_words());
+    render_runs(
+        &mut r,
+        &runs,
+        style,
+        "render.png",
+        &Sheet {
+            path: &sheet,
+            title: &title,
+            columns: sheet_columns(runs.len()),
+            cell_px: 400,
+        },
+    )?;
+    println!("{} runs drawn; sheet {}", runs.len(), sheet.display());
     Ok(())
+}
+
+/// The colour key of crack marks, for sheet titles.
+fn legend_words() -> &'static str {
+    "red/blue: matrix tensile/shear cracks; orange/green: joint tensile/shear"
+}
+
+fn sheet_columns(n: usize) -> usize {
+    if n > 10 {
+        n.div_ceil(2).min(10)
+    } else {
+        n.max(1)
+    }
 }
 
 fn parse_targets(text: &str) -> Result<Targets, InputError> {
@@ -703,6 +1035,152 @@ fn cmd_dfn(path: &Path, dir: &Path) -> Result<()> {
         );
     }
     println!("results in {}", written.display());
+    Ok(())
+}
+
+/// A synthetic bonded packing of about `n` disks for timing the renderer: a jittered triangular
+/// lattice 1:2 tall with Heishan's radius spread, three bonds per disk, 5 % of them broken.
+fn bench_snapshot(n: usize) -> rockdem::snapshot::Snapshot {
+    use rand::{Rng, SeedableRng};
+    use rockdem::snapshot::{CrackSegment, Snapshot};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+    let cols = ((n as f64 / 2.0 / 0.866).sqrt()).round().max(2.0) as usize;
+    let rows = n.div_ceil(cols);
+    let d = 1.0e-3f32;
+    let index = |r: usize, c: usize| (r * cols + c) as u32;
+    let mut snap = Snapshot::default();
+    for r in 0..rows {
+        for c in 0..cols {
+            let x = (c as f32 + 0.5 * (r % 2) as f32) * d + rng.random_range(-0.05..0.05) * d;
+            let y = r as f32 * 0.866 * d;
+            snap.pos.push([x, y]);
+            snap.radius.push(0.5 * d * rng.random_range(0.75..1.0));
+        }
+    }
+    let count = snap.pos.len();
+    snap.rotation = vec![0.0; count];
+    snap.displacement = (0..count).map(|i| snap.pos[i][1] * 1e-3).collect();
+    snap.mean_stress = (0..count).map(|_| rng.random_range(-2e7..1e8)).collect();
+    snap.broken_bonds = vec![0; count];
+    for r in 0..rows {
+        for c in 0..cols {
+            let i = index(r, c);
+            // Triangular lattice, odd rows shifted right: the right neighbour and the two above.
+            let mut pairs = vec![];
+            if c + 1 < cols {
+                pairs.push(index(r, c + 1));
+            }
+            if r + 1 < rows {
+                pairs.push(index(r + 1, c));
+                let other = if r % 2 == 0 {
+                    c.checked_sub(1)
+                } else {
+                    Some(c + 1)
+                };
+                if let Some(o) = other.filter(|&o| o < cols) {
+                    pairs.push(index(r + 1, o));
+                }
+            }
+            for j in pairs {
+                if j as usize >= count {
+                    continue;
+                }
+                if rng.random_bool(0.05) {
+                    let (a, b) = (snap.pos[i as usize], snap.pos[j as usize]);
+                    let v = [b[0] - a[0], b[1] - a[1]];
+                    let l = (v[0] * v[0] + v[1] * v[1]).sqrt().max(1e-9);
+                    snap.cracks.push(CrackSegment {
+                        centre: [0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])],
+                        along: [-v[1] / l, v[0] / l],
+                        length: d,
+                        kind: if rng.random_bool(0.8) {
+                            rockdem::bonds::CrackKind::Tensile
+                        } else {
+                            rockdem::bonds::CrackKind::Shear
+                        },
+                        step: 0,
+                        stress: 0.0,
+                    });
+                } else {
+                    snap.bonds.push([i, j]);
+                }
+            }
+        }
+    }
+    let w = cols as f64 * d as f64;
+    let h = rows as f64 * 0.866 * d as f64;
+    snap.box_lo = [-0.5 * d as f64, -0.5 * d as f64];
+    snap.box_hi = [w, h];
+    snap.walls = vec![
+        [[-d, -0.5 * d], [w as f32 + d, -0.5 * d]],
+        [[-d, h as f32], [w as f32 + d, h as f32]],
+    ];
+    snap
+}
+
+fn cmd_bench_render(particles: usize, size: u32, frames: usize) -> Result<()> {
+    let snap = bench_snapshot(particles);
+    let mut r = Offscreen::new().map_err(|e| anyhow::anyhow!("{e}"))?;
+    println!("adapter: {}", r.ctx.describe());
+    println!(
+        "{} particles, {} bonds, {} cracks, {size} px on the long side, {frames} frames",
+        snap.pos.len(),
+        snap.bonds.len(),
+        snap.cracks.len()
+    );
+    for (name, layers, field) in [
+        (
+            "particles+cracks+walls",
+            "particles,cracks,walls",
+            Field::None,
+        ),
+        ("+ bonds", "particles,bonds,cracks,walls", Field::None),
+        (
+            "coloured by mean stress",
+            "particles,cracks,walls",
+            Field::MeanStress,
+        ),
+    ] {
+        let style = Style {
+            long_side_px: size,
+            layers: Layers::parse(layers).map_err(|e| anyhow::anyhow!(e))?,
+            field,
+            colormap: ColorMap::for_field(field),
+            ..Style::default()
+        };
+        let camera = rockdem::render::Camera::for_snapshot(&snap, &style);
+        r.picture(&snap, &style, &camera)?; // warm-up: pipelines, target, buffers
+        let creations = r.scene.buffer_creations;
+        let mut sum = [0.0f64; 5];
+        let tmp = std::env::temp_dir().join("rockdem-bench-frame.png");
+        for _ in 0..frames {
+            let t = Instant::now();
+            let picture = r.picture(&snap, &style, &camera)?;
+            let total = t.elapsed().as_secs_f64() * 1e3;
+            let t = Instant::now();
+            rockdem::render::frames::write_png(&tmp, &picture)?;
+            let png = t.elapsed().as_secs_f64() * 1e3;
+            let ft = r.times;
+            for (s, v) in
+                sum.iter_mut()
+                    .zip([total, ft.geometry_ms, ft.draw_ms, ft.readback_ms, png])
+            {
+                *s += v;
+            }
+        }
+        let _ = std::fs::remove_file(&tmp);
+        let k = frames.max(1) as f64;
+        println!(
+            "{name:>26}: {:.1} ms per picture (geometry {:.1}, upload+draw+wait {:.1}, read-back {:.1}, legend {:.1}); PNG encode+write {:.1} ms; buffers re-created while timing: {}",
+            sum[0] / k,
+            sum[1] / k,
+            sum[2] / k,
+            sum[3] / k,
+            (sum[0] - sum[1] - sum[2] - sum[3]) / k,
+            sum[4] / k,
+            r.scene.buffer_creations - creations
+        );
+    }
     Ok(())
 }
 

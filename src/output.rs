@@ -17,7 +17,24 @@ use std::path::{Path, PathBuf};
 
 /// Writes all outputs of one run into `dir`, atomically.
 pub fn write_run(dir: &Path, scene: &Scene, out: &JobOutcome, wall_s: f64) -> Result<PathBuf> {
-    let staging = Staging::new(dir)?;
+    write_run_into(Staging::new(dir)?, scene, out, wall_s)
+}
+
+/// Writes all outputs of one run into a staging folder that may already hold part of them
+/// (frames written while the test ran), then commits it. A checkpoint in it is dropped: the run
+/// it was for is complete.
+pub fn write_run_into(
+    staging: Staging,
+    scene: &Scene,
+    out: &JobOutcome,
+    wall_s: f64,
+) -> Result<PathBuf> {
+    let checkpoint = staging.path("checkpoint.bin");
+    if checkpoint.exists() {
+        std::fs::remove_file(&checkpoint)
+            .with_context(|| format!("cannot remove {}", checkpoint.display()))?;
+    }
+    save_snapshot(&staging.path(SNAPSHOT_FILE), &out.snapshot)?;
     write_curve(&staging.path("curve.csv"), &out.record.curve)?;
     write_cracks(&staging.path("cracks.csv"), &out.record.cracks)?;
     write_ae(&staging.path("ae.csv"), out)?;
@@ -116,6 +133,26 @@ pub fn write_joints(path: &Path, joints: &[Joint]) -> Result<()> {
     Ok(())
 }
 
+/// The saved end state of a run, which `rockdem render` draws again with other layers or colours.
+pub const SNAPSHOT_FILE: &str = "final.snap";
+
+/// Saves a snapshot (postcard, compact binary).
+pub fn save_snapshot(path: &Path, snap: &crate::snapshot::Snapshot) -> Result<()> {
+    let bytes = postcard::to_allocvec(snap)?;
+    std::fs::write(path, bytes).with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// Loads a snapshot saved by `save_snapshot`.
+pub fn load_snapshot(path: &Path) -> Result<crate::snapshot::Snapshot> {
+    let bytes = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
+    postcard::from_bytes(&bytes).with_context(|| {
+        format!(
+            "{} is not a rockdem snapshot of this version (re-run the scene to write it again)",
+            path.display()
+        )
+    })
+}
+
 /// A staging folder that becomes the output folder on `commit`.
 pub struct Staging {
     pub dir: PathBuf,
@@ -124,12 +161,7 @@ pub struct Staging {
 
 impl Staging {
     pub fn new(target: &Path) -> Result<Self> {
-        let mut name = target
-            .file_name()
-            .map(|n| n.to_os_string())
-            .unwrap_or_else(|| "out".into());
-        name.push(".partial");
-        let dir = target.with_file_name(name);
+        let dir = Self::staging_dir(target);
         if dir.exists() {
             std::fs::remove_dir_all(&dir)
                 .with_context(|| format!("cannot clear {}", dir.display()))?;
@@ -140,6 +172,28 @@ impl Staging {
             dir,
             target: target.to_path_buf(),
         })
+    }
+
+    /// The staging folder of `target` as it is (created if missing): for a run that writes into
+    /// it while it goes (frames, checkpoints) and commits at the end.
+    pub fn reuse(target: &Path) -> Result<Self> {
+        let fresh = Self::staging_dir(target);
+        std::fs::create_dir_all(&fresh)
+            .with_context(|| format!("cannot create {}", fresh.display()))?;
+        Ok(Self {
+            dir: fresh,
+            target: target.to_path_buf(),
+        })
+    }
+
+    /// `DIR.partial` beside `DIR`.
+    pub fn staging_dir(target: &Path) -> PathBuf {
+        let mut name = target
+            .file_name()
+            .map(|n| n.to_os_string())
+            .unwrap_or_else(|| "out".into());
+        name.push(".partial");
+        target.with_file_name(name)
     }
 
     pub fn path(&self, file: &str) -> PathBuf {

@@ -15,7 +15,7 @@ use plotters::style::FontStyle;
 use std::path::Path;
 use std::sync::Once;
 
-static FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
+pub static FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
 static REGISTER: Once = Once::new();
 
 fn register_font() {
@@ -175,15 +175,10 @@ pub struct PatternView<'a> {
     pub title: String,
 }
 
-/// Colour of each crack kind: matrix tensile red, matrix shear blue, joint tensile orange,
-/// joint shear green.
+/// Colour of each crack kind (see `palette::crack_rgb`).
 pub fn crack_colour(kind: CrackKind) -> RGBColor {
-    match kind {
-        CrackKind::Tensile => RGBColor(200, 30, 30),
-        CrackKind::Shear => RGBColor(30, 90, 210),
-        CrackKind::JointTensile => RGBColor(240, 150, 0),
-        CrackKind::JointShear => RGBColor(20, 150, 60),
-    }
+    let [r, g, b] = crate::palette::crack_rgb(kind);
+    RGBColor(r, g, b)
 }
 
 fn draw_pattern(
@@ -390,18 +385,10 @@ pub fn sweep_png(path: &Path, title: &str, x_label: &str, series: &[SweepSeries]
     Ok(())
 }
 
-const SET_COLOURS: [RGBColor; 6] = [
-    RGBColor(200, 40, 40),
-    RGBColor(30, 110, 200),
-    RGBColor(30, 150, 60),
-    RGBColor(200, 120, 0),
-    RGBColor(130, 60, 170),
-    RGBColor(90, 90, 90),
-];
-
-/// The colour of fracture set `k` (DFN pictures and traces).
+/// The colour of fracture set `k` (see `palette::set_rgb`).
 pub fn set_colour(k: usize) -> RGBColor {
-    SET_COLOURS[k % SET_COLOURS.len()]
+    let [r, g, b] = crate::palette::set_rgb(k);
+    RGBColor(r, g, b)
 }
 
 /// A fracture network picture: traces coloured by set over the domain (the paper's Fig. 10b).
