@@ -105,11 +105,17 @@ enum Command {
     /// Run every variant of the scene's `sweep` (in parallel, `sweep.parallel` at a time) into
     /// DIR/NN_field=value/, skipping scenarios already complete there (a killed sweep resumes);
     /// then write DIR/sweep.csv, DIR/sweep.png (UCS, CIS, E against the swept value, with the
-    /// paper's range) and DIR/failure_sheet.png (every failure pattern side by side).
+    /// paper's range), DIR/cracks_sheet.png (every crack map side by side), each scenario's
+    /// failure.png at one camera and scale, and DIR/failure_sheet.png (those side by side).
     Sweep {
         scene: PathBuf,
         #[arg(long)]
         out: PathBuf,
+        /// No GPU pictures (failure.png, failure_sheet.png).
+        #[arg(long)]
+        no_render: bool,
+        #[command(flatten)]
+        render: RenderArgs,
     },
     /// Generate the scene's discrete fracture network over its domain and check it: writes
     /// dfn.csv (every trace), dfn_summary.csv (per set: count, P10, P20, P21, dip, length and
@@ -319,7 +325,15 @@ fn main() {
                 cmd_bench(*particles, *steps, *joint_spacing)
             }
         }
-        Command::Sweep { scene, out } => cmd_sweep(scene, out, cli.quiet),
+        Command::Sweep {
+            scene,
+            out,
+            no_render,
+            render,
+        } => {
+            let style = (!*no_render).then(|| render.style());
+            cmd_sweep(scene, out, style.as_ref(), cli.quiet)
+        }
         Command::Dfn { scene, out } => cmd_dfn(scene, out),
         Command::Check { scene } => load_scene(scene).map(|s| {
             println!("{}: valid scene `{}`", scene.display(), s.name);
@@ -840,7 +854,7 @@ fn cmd_calibrate(
     Ok(())
 }
 
-fn cmd_sweep(path: &Path, dir: &Path, quiet: bool) -> Result<()> {
+fn cmd_sweep(path: &Path, dir: &Path, style: Option<&Style>, quiet: bool) -> Result<()> {
     use rayon::prelude::*;
     let base = load_scene(path)?;
     let file = path.display().to_string();
@@ -934,8 +948,43 @@ fn cmd_sweep(path: &Path, dir: &Path, quiet: bool) -> Result<()> {
         t0.elapsed().as_secs_f64(),
         dir.join("sweep.csv").display(),
         dir.join("sweep.png").display(),
-        dir.join("failure_sheet.png").display()
+        dir.join("cracks_sheet.png").display()
     );
+    let Some(style) = style else {
+        return Ok(());
+    };
+    // Every scenario's failure.png at one camera and scale, and the sheet of them.
+    let mut renderer = open_renderer().map_err(PicturesMissing)?;
+    let runs: Vec<LabelledRun> = scenarios
+        .iter()
+        .zip(output::sweep_labels(&sweep, &rows))
+        .map(|(s, label)| LabelledRun {
+            dir: dir.join(&s.name),
+            label,
+        })
+        .collect();
+    let sheet = dir.join("failure_sheet.png");
+    let title = format!("{}: failure patterns ({})", base.name, legend_words());
+    let missing = render_runs(
+        &mut renderer,
+        &runs,
+        style,
+        FAILURE_FILE,
+        &Sheet {
+            path: &sheet,
+            title: &title,
+            columns: sheet_columns(runs.len()),
+            cell_px: 400,
+        },
+    )
+    .map_err(|e| PicturesMissing(format!("{e:#}")))?;
+    for m in &missing {
+        eprintln!(
+            "warning: {} missing (finished by an older rockdem); left out of the sheet",
+            m.display()
+        );
+    }
+    println!("failure pictures drawn; sheet {}", sheet.display());
     Ok(())
 }
 

@@ -530,7 +530,32 @@ pub fn read_pattern(run: &Path) -> Result<(FailurePattern, Vec<Joint>, f64)> {
     Ok((pattern, joints, mark))
 }
 
-/// `sweep.png` and `failure_sheet.png` of a finished sweep.
+/// `sweep.png` and `cracks_sheet.png` (crack maps side by side) of a finished sweep.
+/// The label of each scenario of a sweep, for sheets: "K = 0.05: UCS 20.1 MPa".
+pub fn sweep_labels(sweep: &crate::scene::SweepSpec, rows: &[SweepRow]) -> Vec<String> {
+    let label = sweep.label.clone().unwrap_or_else(|| sweep.field.clone());
+    // Panel titles are narrow: the label if it is short, else the field's own name.
+    let short = if label.chars().count() <= 12 {
+        label
+    } else {
+        sweep
+            .field
+            .rsplit('.')
+            .next()
+            .unwrap_or(&sweep.field)
+            .to_string()
+    };
+    rows.iter()
+        .map(|r| {
+            format!(
+                "{short} = {}: UCS {:.1} MPa",
+                (r.value * sweep.plot_scale * 1e4).round() / 1e4,
+                r.get("ucs_mpa")
+            )
+        })
+        .collect()
+}
+
 pub fn write_sweep_pictures(
     dir: &Path,
     base: &Scene,
@@ -558,17 +583,7 @@ pub fn write_sweep_pictures(
             reference: reference(key),
         };
     let label = sweep.label.clone().unwrap_or_else(|| sweep.field.clone());
-    // Panel titles are narrow: the label if it is short, else the field's own name.
-    let short = if label.chars().count() <= 12 {
-        label.clone()
-    } else {
-        sweep
-            .field
-            .rsplit('.')
-            .next()
-            .unwrap_or(&sweep.field)
-            .to_string()
-    };
+    let titles = sweep_labels(sweep, rows);
     crate::plot::sweep_png(
         &dir.join("sweep.png"),
         &format!("{}: UCS, CIS and E against {label}", base.name),
@@ -585,18 +600,14 @@ pub fn write_sweep_pictures(
     }
     let views: Vec<crate::plot::PatternView> = loaded
         .iter()
-        .zip(rows)
+        .zip(titles)
         .map(
-            |((_, (pattern, joints, mark)), r)| crate::plot::PatternView {
+            |((_, (pattern, joints, mark)), title)| crate::plot::PatternView {
                 pattern,
                 joints,
                 particles: None,
                 mark: *mark,
-                title: format!(
-                    "{short} = {}: UCS {:.1} MPa",
-                    (x(r) * 1e4).round() / 1e4,
-                    r.get("ucs_mpa")
-                ),
+                title,
             },
         )
         .collect();
@@ -606,7 +617,7 @@ pub fn write_sweep_pictures(
         views.len()
     };
     crate::plot::contact_sheet(
-        &dir.join("failure_sheet.png"),
+        &dir.join("cracks_sheet.png"),
         &format!("{}: failure patterns (red/blue: matrix tensile/shear; orange/green: joint tensile/shear)", base.name),
         &views,
         columns,

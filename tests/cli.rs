@@ -111,6 +111,8 @@ fn small_ucs_run_is_complete_and_identical_on_one_and_two_threads() {
         "curve.png",
         "cracks.png",
         "scene.ron",
+        "final.snap",
+        "failure.png",
     ] {
         assert!(one.join(f).exists(), "{f} missing");
     }
@@ -198,7 +200,103 @@ fn a_killed_sweep_resumes_without_redoing_finished_scenarios() {
     let table = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
     assert_eq!(table.lines().count(), 4, "{table}");
     assert!(table.starts_with("scenario,joints.strength_ratio,ucs_mpa,young_gpa,cis_mpa"));
-    for f in ["sweep.png", "failure_sheet.png"] {
+    for f in [
+        "sweep.png",
+        "cracks_sheet.png",
+        "failure_sheet.png",
+        "00_strength_ratio=0.02/failure.png",
+    ] {
         assert!(out.join(f).exists(), "{f}");
     }
+}
+
+fn png_size(path: &Path) -> (u32, u32) {
+    image::image_dimensions(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// `--frames N` writes frame 0 and one frame every N test steps, all of one size, listed in
+/// frames.csv, plus failure.png; and taking the snapshots for them changes nothing: the end state
+/// (final.snap) and the records are byte-identical to a run without frames.
+#[test]
+fn frames_are_complete_and_do_not_change_the_result() {
+    let work = scratch("frames");
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/scenes/small_ucs.ron");
+    let (with, without) = (work.join("with"), work.join("without"));
+    let every = 5000u64;
+    for (out, extra) in [
+        (&with, vec!["--frames", "5000", "--size", "300"]),
+        (&without, vec!["--no-render"]),
+    ] {
+        let result = rockdem()
+            .args(["--quiet", "run"])
+            .arg(&scene)
+            .arg("--out")
+            .arg(out)
+            .args(&extra)
+            .output()
+            .unwrap();
+        assert!(
+            result.status.success(),
+            "{}",
+            String::from_utf8_lossy(&result.stderr)
+        );
+    }
+    for f in ["final.snap", "curve.csv", "cracks.csv"] {
+        assert_eq!(
+            std::fs::read(with.join(f)).unwrap(),
+            std::fs::read(without.join(f)).unwrap(),
+            "{f} differs with frames"
+        );
+    }
+    assert!(!without.join("failure.png").exists());
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(with.join("summary.json")).unwrap()).unwrap();
+    let steps = summary["steps"].as_u64().unwrap();
+    let expected = steps / every + 1;
+    let frames = with.join("frames");
+    let mut pngs: Vec<_> = std::fs::read_dir(&frames)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .filter(|n| n.ends_with(".png"))
+        .collect();
+    pngs.sort();
+    assert_eq!(pngs.len() as u64, expected, "{pngs:?}");
+    assert_eq!(pngs[0], "frame_000000.png");
+    assert_eq!(
+        pngs.last().unwrap(),
+        &format!("frame_{:06}.png", expected - 1)
+    );
+    let size = png_size(&frames.join(&pngs[0]));
+    // 300 px on the long side of a 1:2 specimen view, plus the legend strip.
+    assert!(size.1 > 300 && size.1 < 420 && size.0 >= 150, "{size:?}");
+    for p in &pngs {
+        assert_eq!(png_size(&frames.join(p)), size, "{p}");
+    }
+    let index = std::fs::read_to_string(frames.join("frames.csv")).unwrap();
+    assert_eq!(index.lines().count() as u64, expected + 1, "{index}");
+    assert!(png_size(&with.join("failure.png")).1 > 300);
+
+    // `render` draws the saved end state again, coloured by a field, at another size.
+    let result = rockdem()
+        .arg("render")
+        .arg(&with)
+        .args(["--color-by", "mean-stress", "--size", "200", "--no-legend"])
+        .output()
+        .unwrap();
+    assert!(
+        result.status.success(),
+        "{}",
+        String::from_utf8_lossy(&result.stderr)
+    );
+    let (w, h) = png_size(&with.join("render.png"));
+    assert_eq!(h, 200);
+    assert!((90..=110).contains(&w), "{w}");
+    let bad = rockdem()
+        .arg("render")
+        .arg(&with)
+        .args(["--layers", "particles,craks"])
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("unknown layer `craks`"));
 }

@@ -188,3 +188,22 @@ pub fn write_png(path: &Path, picture: &image::RgbaImage) -> Result<()> {
     std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))?;
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn a_resumed_run_keeps_the_frames_listed_before_its_step() {
+        let dir = std::env::temp_dir().join(format!("rockdem-frames-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let index = dir.join("frames.csv");
+        std::fs::write(&index, "frame,step,x\n0,0,a\n1,500,b\n2,1000,c\n3,1500,d\n").unwrap();
+        super::keep_frames_before(&index, 1000).unwrap();
+        assert_eq!(
+            std::fs::read_to_string(&index).unwrap(),
+            "frame,step,x\n0,0,a\n1,500,b\n"
+        );
+        super::keep_frames_before(&index, 0).unwrap();
+        assert!(!index.exists());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
