@@ -172,10 +172,10 @@ struct RenderArgs {
     colormap: Option<ColorMap>,
     /// Colour range of the field, in the legend's unit (mm, MPa, count): LO,HI. Default: from
     /// the values (99.5th percentile).
-    #[arg(long, value_parser = parse_pair, value_name = "LO,HI")]
+    #[arg(long, value_parser = parse_pair, value_name = "LO,HI", allow_hyphen_values = true)]
     range: Option<(f64, f64)>,
     /// Show only this window of the specimen, m: X0,Y0,X1,Y1.
-    #[arg(long, value_parser = parse_zoom, value_name = "X0,Y0,X1,Y1")]
+    #[arg(long, value_parser = parse_zoom, value_name = "X0,Y0,X1,Y1", allow_hyphen_values = true)]
     zoom: Option<[f64; 4]>,
     /// No legend strip (info line, crack kinds, scale bar, colour bar).
     #[arg(long)]
@@ -183,6 +183,9 @@ struct RenderArgs {
     /// No darker disk rims.
     #[arg(long)]
     no_outlines: bool,
+    /// Title at the head of the legend (run pictures default to the scene and its result).
+    #[arg(long)]
+    title: Option<String>,
 }
 
 impl RenderArgs {
@@ -200,7 +203,7 @@ impl RenderArgs {
             zoom: self.zoom,
             outlines: !self.no_outlines,
             legend: !self.no_legend,
-            title: None,
+            title: self.title.clone(),
         }
     }
 }
@@ -595,7 +598,12 @@ fn cmd_run(path: &Path, dir: &Path, opts: RunOptions, quiet: bool) -> Result<()>
     let written = output::write_run_into(staging, &scene, &out, wall_s)?;
     if let (Some(r), Some(style)) = (renderer.as_mut(), &opts.style) {
         let style = Style {
-            title: Some(picture_title(&scene, &out)),
+            title: Some(
+                style
+                    .title
+                    .clone()
+                    .unwrap_or_else(|| picture_title(&scene, &out)),
+            ),
             ..style.clone()
         };
         if let Err(e) = write_picture(r, &out.snapshot, &style, &written.join(FAILURE_FILE)) {

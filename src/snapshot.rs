@@ -8,6 +8,7 @@
 
 use crate::ae::Crack;
 use crate::bonds::CrackKind;
+use crate::contacts::Geometry;
 use crate::model::Model;
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
@@ -274,20 +275,22 @@ fn mean_stress(model: &Model) -> Vec<f32> {
     }
     for c in &model.joint_contacts {
         let (fn_, _) = c.transmitted();
-        if fn_ != 0.0 {
-            let (i, j) = (c.i as usize, c.j as usize);
-            let d = (p.body[j].pos - p.body[i].pos).dot(c.normal).abs();
-            // The joint plane splits the centre distance in the ratio of the radii.
-            let ri = d * p.radius[i] / (p.radius[i] + p.radius[j]);
-            sum[i] += ri * fn_;
-            sum[j] += (d - ri) * fn_;
+        let (i, j) = (c.i as usize, c.j as usize);
+        if fn_ == 0.0 {
+            continue;
+        }
+        // The force acts along the joint normal; its lever arm's part along that normal.
+        if let Some(g) = Geometry::of(p.body[i].pos, p.radius[i], p.body[j].pos, p.radius[j]) {
+            let along = g.normal.dot(c.normal);
+            sum[i] += g.arm_i * along * fn_;
+            sum[j] += g.arm_j * along * fn_;
         }
     }
     for w in &model.walls {
         for (i, s) in sum.iter_mut().enumerate() {
-            let overlap = p.radius[i] - w.distance(p.body[i].pos);
-            if overlap > 0.0 {
-                *s += (p.radius[i] - 0.5 * overlap) * w.law.kn * overlap;
+            let d = w.distance(p.body[i].pos);
+            if d < p.radius[i] {
+                *s += d * w.law.kn * (p.radius[i] - d);
             }
         }
     }

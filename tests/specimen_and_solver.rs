@@ -132,6 +132,46 @@ fn platen_stress_agrees_with_the_average_stress_of_the_particles() {
     );
 }
 
+/// The per-particle mean stress a snapshot carries is the same Love–Weber sum split by particle:
+/// Σ V_p·σ̄_p over all particles equals ½(σxx + σyy) of the whole-specimen average times its
+/// volume. Two implementations of one identity, so they agree to f32 rounding (1e-5).
+#[test]
+fn per_particle_mean_stress_sums_to_the_average_stress() {
+    let scene = small();
+    let (mut s, mut solver) = build(&scene, &mut |_| {});
+    let mut test = rockdem::loading::UcsTest::new(s.clone(), &scene.loading);
+    solver.invalidate();
+    solver.prepare(&mut test.specimen.model);
+    while test.stress < 30e6 {
+        test.step(&mut solver);
+    }
+    s = test.specimen.clone();
+    let snap = test.snapshot();
+    let p = &s.model.particles;
+    let (lo, hi) = (glam::DVec2::splat(-10.0), glam::DVec2::splat(10.0));
+    let sigma = average_stress(&s.model, lo, hi);
+    let volume = 400.0 * p.thickness;
+    let expected = 0.5 * (sigma.x_axis.x + sigma.y_axis.y) * volume;
+    let summed: f64 = (0..p.len())
+        .map(|i| {
+            std::f64::consts::PI * p.radius[i].powi(2) * p.thickness * snap.mean_stress[i] as f64
+        })
+        .sum();
+    assert!(expected > 0.0);
+    assert!(
+        (summed / expected - 1.0).abs() < 1e-5,
+        "Σ V σ̄ = {summed:e}, average ½ tr σ · V = {expected:e}"
+    );
+    // And the snapshot is a faithful copy of the rest.
+    assert_eq!(snap.pos.len(), p.len());
+    assert_eq!(
+        snap.bonds.len(),
+        s.model.contacts.iter().filter(|c| c.bond.is_some()).count()
+    );
+    assert_eq!(snap.cracks.len(), test.cracks.len());
+    assert_eq!(snap.walls.len(), s.model.walls.len());
+}
+
 /// A test stopped part-way, saved through the on-disk format and resumed, ends bit for bit where
 /// the uninterrupted test ends.
 #[test]

@@ -74,8 +74,8 @@ fn blend(img: &mut RgbaImage, x: i64, y: i64, rgb: [u8; 3], alpha: f32) {
     }
     let p = img.get_pixel_mut(x as u32, y as u32);
     let a = alpha.clamp(0.0, 1.0);
-    for c in 0..3 {
-        p.0[c] = (p.0[c] as f32 * (1.0 - a) + rgb[c] as f32 * a).round() as u8;
+    for (dst, src) in p.0.iter_mut().zip(rgb) {
+        *dst = (*dst as f32 * (1.0 - a) + src as f32 * a).round() as u8;
     }
     p.0[3] = 255;
 }
