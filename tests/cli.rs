@@ -300,3 +300,25 @@ fn frames_are_complete_and_do_not_change_the_result() {
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("unknown layer `craks`"));
 }
+
+/// With no adapter (here: a backend that is not built in), a run says so and what to install,
+/// writes every result but the pictures, and exits with status 3.
+#[test]
+fn no_adapter_leaves_the_results_and_exits_3() {
+    let out = scratch("noadapter").join("run");
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/scenes/small_ucs.ron");
+    let result = rockdem()
+        .env("WGPU_BACKEND", "dx12")
+        .args(["--quiet", "run"])
+        .arg(&scene)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&result.stderr);
+    assert_eq!(result.status.code(), Some(3), "{stderr}");
+    assert!(stderr.contains("no GPU adapter found"), "{stderr}");
+    assert!(stderr.contains("mesa-vulkan-drivers"), "{stderr}");
+    assert!(out.join("summary.json").exists() && out.join("final.snap").exists());
+    assert!(!out.join("failure.png").exists());
+}
