@@ -8,6 +8,7 @@ use crate::loading::{Control, Progress, TestRecord, UcsTest};
 use crate::measurement::{analyse, CompressionResults};
 use crate::scene::{Scene, TestKind};
 use crate::snapshot::Snapshot;
+use crate::solver::Solver;
 use crate::specimen::{build, solver_for, GenesisStage, Specimen};
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
@@ -76,6 +77,29 @@ pub fn run(scene: &Scene, observer: &mut dyn JobObserver) -> Result<JobOutcome, 
     run_from(scene, None, observer)
 }
 
+/// Genesis and the set-up of the scene's test (a biaxial test is consolidated first): the test at
+/// step 0 and a solver prepared for it. Batch jobs and the GUI's live run start from here, so
+/// they run the same test.
+pub fn new_test(scene: &Scene, genesis: &mut dyn FnMut(GenesisStage)) -> (UcsTest, Solver) {
+    let (mut specimen, mut solver) = build(scene, genesis);
+    if scene.loading.test == TestKind::Biaxial {
+        solver.invalidate();
+        crate::loading::consolidate(
+            &mut specimen,
+            &mut solver,
+            scene.loading.confining_stress_mpa * crate::scene::MPA,
+            5.0 * scene.loading.platen_velocity_m_s,
+            50_000,
+        );
+    }
+    // UCS, Brazilian and biaxial tests all squeeze the specimen between the platens; they differ
+    // in the specimen's shape (genesis) and in what is read off the record.
+    let mut test = UcsTest::new(specimen, &scene.loading);
+    solver.invalidate();
+    solver.prepare(&mut test.specimen.model);
+    (test, solver)
+}
+
 /// Runs a job, from the start or from a checkpoint of the same scene.
 pub fn run_from(
     scene: &Scene,
@@ -91,26 +115,7 @@ pub fn run_from(
             (test, solver, cp.genesis_s, cp.test_s)
         }
         None => {
-            let (mut specimen, mut solver) = build(scene, &mut |s| observer.genesis(s));
-            if scene.loading.test == TestKind::Biaxial {
-                solver.invalidate();
-                crate::loading::consolidate(
-                    &mut specimen,
-                    &mut solver,
-                    scene.loading.confining_stress_mpa * crate::scene::MPA,
-                    5.0 * scene.loading.platen_velocity_m_s,
-                    50_000,
-                );
-            }
-            let mut test = match scene.loading.test {
-                // Both squeeze the specimen between the platens; they differ in the specimen's
-                // shape (genesis) and in what is read off the record.
-                TestKind::Ucs | TestKind::Brazilian | TestKind::Biaxial => {
-                    UcsTest::new(specimen, &scene.loading)
-                }
-            };
-            solver.invalidate();
-            solver.prepare(&mut test.specimen.model);
+            let (test, solver) = new_test(scene, &mut |s| observer.genesis(s));
             (test, solver, t0.elapsed().as_secs_f64(), 0.0)
         }
     };

@@ -12,6 +12,7 @@ pub mod contacts;
 pub mod dfn;
 pub mod job;
 pub mod joints;
+pub mod live;
 pub mod loading;
 pub mod measurement;
 pub mod model;

@@ -1,0 +1,96 @@
+//! The live run the GUI attaches to: commands do what they say, and a run watched live is the
+//! batch job's test, bit for bit.
+
+use rockdem::live::{Command, Event, LiveRun, Speed};
+use rockdem::scene::Scene;
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+fn small() -> Scene {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/scenes/small_ucs.ron");
+    Scene::from_ron_str(&std::fs::read_to_string(&path).unwrap(), "small_ucs.ron").unwrap()
+}
+
+/// Waits for an event that `want` accepts, collecting everything on the way.
+fn wait_for(run: &LiveRun, seen: &mut Vec<Event>, want: impl Fn(&Event) -> bool) -> Event {
+    let t0 = Instant::now();
+    loop {
+        assert!(t0.elapsed() < Duration::from_secs(120), "timed out");
+        if let Some(e) = run.next_event(Duration::from_millis(100)) {
+            seen.push(e.clone());
+            if want(&e) {
+                return e;
+            }
+        }
+    }
+}
+
+#[test]
+fn a_live_run_played_to_the_end_is_the_batch_test() {
+    let scene = small();
+    let batch = rockdem::job::run(&scene, &mut rockdem::job::Silent).unwrap();
+    let run = LiveRun::start(scene);
+    let mut seen = Vec::new();
+    wait_for(&run, &mut seen, |e| matches!(e, Event::Ready { .. }));
+    // Step 1000, then pause: the published snapshot is at step 1000 exactly.
+    run.send(Command::Step(1000));
+    let t0 = Instant::now();
+    loop {
+        assert!(t0.elapsed() < Duration::from_secs(60));
+        if let Some(s) = run.snapshots.take() {
+            if s.step == 1000 {
+                break;
+            }
+            assert!(s.step < 1000, "stepped past: {}", s.step);
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    run.send(Command::SetSpeed(Speed::Max));
+    run.send(Command::Play);
+    let Event::Finished(live) = wait_for(&run, &mut seen, |e| matches!(e, Event::Finished(_))) else {
+        unreachable!()
+    };
+    assert_eq!(live.ucs.to_bits(), batch.results.ucs.to_bits());
+    assert_eq!(live.young_tangent.to_bits(), batch.results.young_tangent.to_bits());
+    let rows: Vec<_> = seen
+        .iter()
+        .filter_map(|e| match e {
+            Event::Row(r) => Some(*r),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(rows, batch.record.curve, "every curve row arrives, in order");
+    let cracks: usize = seen
+        .iter()
+        .map(|e| match e {
+            Event::Cracks(c) => c.len(),
+            _ => 0,
+        })
+        .sum();
+    assert_eq!(cracks, batch.record.cracks.len());
+    let last = run.snapshots.take().expect("a snapshot at the end");
+    assert_eq!(last.step, batch.record.steps);
+}
+
+#[test]
+fn reset_starts_over_and_parameters_change_mid_run() {
+    let run = LiveRun::start(small());
+    let mut seen = Vec::new();
+    wait_for(&run, &mut seen, |e| matches!(e, Event::Ready { .. }));
+    run.send(Command::SetPlatenVelocity(0.2));
+    run.send(Command::Step(3000));
+    let t0 = Instant::now();
+    let mut at = 0;
+    while at != 3000 {
+        assert!(t0.elapsed() < Duration::from_secs(60));
+        if let Some(s) = run.snapshots.take() {
+            at = s.step;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    run.send(Command::Reset);
+    wait_for(&run, &mut seen, |e| matches!(e, Event::Ready { .. }));
+    let s = run.snapshots.take().expect("a snapshot of the rebuilt specimen");
+    assert_eq!(s.step, 0);
+    assert!(s.cracks.is_empty());
+}
