@@ -371,6 +371,117 @@ pub fn statistics(net: &Network, sets: &[FractureSet], scan_lines: usize) -> Vec
         .collect()
 }
 
+/// Statistics of traces of any origin (layered joints or a network) as seen in the window lo–hi,
+/// per set: what the GUI's fracture inspector shows beside the requested values.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TraceStatistics {
+    pub set: u32,
+    pub count: usize,
+    /// Trace length per m² (clipped to the window).
+    pub p21: f64,
+    /// Crossings per m along scan lines normal to the set's mean direction.
+    pub p10: f64,
+    /// Trace direction, degrees from +x in [0, 180): axial mean and deviation.
+    pub dip_mean_deg: f64,
+    pub dip_sd_deg: f64,
+    /// Clipped trace lengths.
+    pub length_mean_m: f64,
+    pub length_sd_m: f64,
+    /// Between successive crossings along the scan lines.
+    pub spacing_mean_m: f64,
+    /// Trace lengths, for histograms.
+    pub lengths_m: Vec<f64>,
+    /// Trace directions, degrees in [0, 180), for rose diagrams.
+    pub dips_deg: Vec<f64>,
+}
+
+pub fn trace_statistics(
+    traces: &[Joint],
+    lo: DVec2,
+    hi: DVec2,
+    scan_lines: usize,
+) -> Vec<TraceStatistics> {
+    let area = ((hi.x - lo.x) * (hi.y - lo.y)).max(1e-300);
+    let mut sets: Vec<u32> = traces.iter().map(|j| j.set).collect();
+    sets.sort_unstable();
+    sets.dedup();
+    sets.into_iter()
+        .map(|set| {
+            let clipped: Vec<(DVec2, DVec2)> = traces
+                .iter()
+                .filter(|j| j.set == set)
+                .filter_map(|j| clip_segment(j.a, j.b, lo, hi))
+                .filter(|(a, b)| (*b - *a).length() > 0.0)
+                .collect();
+            let dips: Vec<f64> = clipped
+                .iter()
+                .map(|(a, b)| {
+                    let d = *b - *a;
+                    d.y.atan2(d.x).to_degrees().rem_euclid(180.0)
+                })
+                .collect();
+            // Axial mean: average the doubled angles, halve the result.
+            let (sx, sy) = dips.iter().fold((0.0, 0.0), |(x, y), d| {
+                let t = (2.0 * d).to_radians();
+                (x + t.cos(), y + t.sin())
+            });
+            let mean = (0.5 * sy.atan2(sx).to_degrees()).rem_euclid(180.0);
+            let deviations: Vec<f64> = dips
+                .iter()
+                .map(|d| {
+                    let mut e = d - mean;
+                    while e > 90.0 {
+                        e -= 180.0;
+                    }
+                    while e < -90.0 {
+                        e += 180.0;
+                    }
+                    e
+                })
+                .collect();
+            let dip_sd_deg = mean_sd(&deviations).1;
+            let lengths: Vec<f64> = clipped.iter().map(|(a, b)| (*b - *a).length()).collect();
+            let along = DVec2::new(mean.to_radians().cos(), mean.to_radians().sin());
+            let normal = DVec2::new(-along.y, along.x);
+            let centre = 0.5 * (lo + hi);
+            let reach = (hi - lo).length();
+            let (mut hits, mut scanned, mut spacings) = (0usize, 0.0, Vec::new());
+            for s in 0..scan_lines {
+                let offset = ((s as f64 + 0.5) / scan_lines as f64 - 0.5) * 0.8 * reach;
+                let p = centre + along * offset;
+                let Some((a, b)) = clip_segment(p - normal * reach, p + normal * reach, lo, hi)
+                else {
+                    continue;
+                };
+                let len = (b - a).length();
+                scanned += len;
+                let mut ts: Vec<f64> = clipped
+                    .iter()
+                    .filter_map(|&(p, q)| Joint { a: p, b: q, set }.crossing(a, b))
+                    .map(|u| u * len)
+                    .collect();
+                ts.sort_by(f64::total_cmp);
+                hits += ts.len();
+                spacings.extend(ts.windows(2).map(|w| w[1] - w[0]));
+            }
+            let (length_mean_m, length_sd_m) = mean_sd(&lengths);
+            TraceStatistics {
+                set,
+                count: clipped.len(),
+                p21: lengths.iter().sum::<f64>() / area,
+                p10: hits as f64 / scanned.max(1e-300),
+                dip_mean_deg: mean,
+                dip_sd_deg,
+                length_mean_m,
+                length_sd_m,
+                spacing_mean_m: mean_sd(&spacings).0,
+                lengths_m: lengths,
+                dips_deg: dips,
+            }
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -380,6 +491,34 @@ mod tests {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
         let v: Vec<f64> = (0..200_000).map(|_| d.sample(&mut rng, valid)).collect();
         mean_sd(&v)
+    }
+
+    /// Layered joints at 30°, 10 mm apart, in a 0.1 m window: P10 = 1/spacing, spacing 10 mm,
+    /// every trace at 30°, and P21 = P10 (traces crossing the whole window).
+    #[test]
+    fn trace_statistics_of_a_layered_set() {
+        let joints = crate::joints::layered(
+            DVec2::ZERO,
+            DVec2::splat(0.1),
+            30f64.to_radians(),
+            0.01,
+            0.0,
+        );
+        let st = trace_statistics(&joints, DVec2::ZERO, DVec2::splat(0.1), 20);
+        assert_eq!(st.len(), 1);
+        let s = &st[0];
+        assert!(
+            (s.dip_mean_deg - 30.0).abs() < 1e-6 && s.dip_sd_deg < 1e-6,
+            "{s:?}"
+        );
+        assert!(
+            (s.spacing_mean_m - 0.01).abs() < 1e-6,
+            "{}",
+            s.spacing_mean_m
+        );
+        // Scan lines end at the window's edge, so the crossing count is within one per line.
+        assert!((s.p10 - 100.0).abs() < 10.0, "{}", s.p10);
+        assert!((s.p21 / 100.0 - 1.0).abs() < 0.05, "{}", s.p21);
     }
 
     /// Each sampler has the mean and deviation it was given (no truncation in play here): 2e5

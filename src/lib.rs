@@ -10,6 +10,7 @@ pub mod bonds;
 pub mod calibrate;
 pub mod contacts;
 pub mod dfn;
+pub mod gui;
 pub mod job;
 pub mod joints;
 pub mod live;

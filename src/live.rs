@@ -71,7 +71,9 @@ pub enum Event {
     /// Bonds broken since the last event.
     Cracks(Vec<Crack>),
     /// Solver throughput over the last stretch of steps, s per step.
-    Rate { seconds_per_step: f64 },
+    Rate {
+        seconds_per_step: f64,
+    },
     Playing(bool),
     Warning(String),
     Error(String),
@@ -235,7 +237,9 @@ impl SolverThread {
     /// Applies one command; false to shut down.
     fn apply(&mut self, command: Command) -> bool {
         match command {
-            Command::Play => self.set_playing(self.test.as_ref().is_some_and(|(t, _)| t.stop.is_none())),
+            Command::Play => {
+                self.set_playing(self.test.as_ref().is_some_and(|(t, _)| t.stop.is_none()))
+            }
             Command::Pause => {
                 self.set_playing(false);
                 self.stepping = 0;
@@ -320,7 +324,7 @@ impl SolverThread {
                 }
             }
             // Flat out: check the clock every 64 steps only.
-            if self.speed == Speed::Max && steps % 64 == 0 && t0.elapsed() >= PUBLISH_INTERVAL {
+            if self.speed == Speed::Max && steps.is_multiple_of(64) && t0.elapsed() >= PUBLISH_INTERVAL {
                 break;
             }
         }

@@ -151,6 +151,32 @@ enum Command {
         #[arg(long, default_value_t = 20)]
         frames: usize,
     },
+    /// Open the desktop window: the scene's test runs live on a solver thread while the window
+    /// draws the specimen (cracks by kind), the stress–strain, AE and crack curves, and the
+    /// quasi-static checks; play, pause, step, reset, change the platen speed or damping, edit
+    /// the main parameters, pan (drag), zoom (scroll), hover for data, export the view, and open
+    /// the fracture inspector. Needs a display (or Xvfb) and a Vulkan/GL driver.
+    Gui {
+        /// The scene to load (default: the built-in Heishan defaults). The picker lists
+        /// scenes/*.ron under the working directory.
+        scene: Option<PathBuf>,
+        /// Start playing as soon as the specimen is built.
+        #[arg(long)]
+        play: bool,
+        /// Open the fracture inspector at start.
+        #[arg(long)]
+        inspector: bool,
+        /// Save a screenshot of the window here after --after-steps test steps (or at the end of
+        /// the test), then close. Implies --play.
+        #[arg(long)]
+        screenshot: Option<PathBuf>,
+        #[arg(long, default_value_t = 20_000)]
+        after_steps: u64,
+        /// Play for this many seconds, print frames per second and the solver's speed, and
+        /// close (the GUI benchmark).
+        #[arg(long)]
+        bench_s: Option<f64>,
+    },
     /// Parse and validate a scene without running it.
     Check { scene: PathBuf },
 }
@@ -340,6 +366,27 @@ fn main() {
             cmd_sweep(scene, out, style.as_ref(), cli.quiet)
         }
         Command::Dfn { scene, out } => cmd_dfn(scene, out),
+        Command::Gui {
+            scene,
+            play,
+            inspector,
+            screenshot,
+            after_steps,
+            bench_s,
+        } => {
+            // The same errors as `run` for a bad scene, before a window opens.
+            match scene.as_deref().map(load_scene).transpose() {
+                Err(e) => Err(e),
+                Ok(_) => rockdem::gui::run(rockdem::gui::GuiOptions {
+                    scene: scene.clone(),
+                    play: *play || screenshot.is_some(),
+                    screenshot: screenshot.clone(),
+                    screenshot_after_steps: *after_steps,
+                    inspector: *inspector,
+                    bench_s: *bench_s,
+                }),
+            }
+        }
         Command::Check { scene } => load_scene(scene).map(|s| {
             println!("{}: valid scene `{}`", scene.display(), s.name);
         }),

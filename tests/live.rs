@@ -47,11 +47,15 @@ fn a_live_run_played_to_the_end_is_the_batch_test() {
     }
     run.send(Command::SetSpeed(Speed::Max));
     run.send(Command::Play);
-    let Event::Finished(live) = wait_for(&run, &mut seen, |e| matches!(e, Event::Finished(_))) else {
+    let Event::Finished(live) = wait_for(&run, &mut seen, |e| matches!(e, Event::Finished(_)))
+    else {
         unreachable!()
     };
     assert_eq!(live.ucs.to_bits(), batch.results.ucs.to_bits());
-    assert_eq!(live.young_tangent.to_bits(), batch.results.young_tangent.to_bits());
+    assert_eq!(
+        live.young_tangent.to_bits(),
+        batch.results.young_tangent.to_bits()
+    );
     let rows: Vec<_> = seen
         .iter()
         .filter_map(|e| match e {
@@ -59,7 +63,10 @@ fn a_live_run_played_to_the_end_is_the_batch_test() {
             _ => None,
         })
         .collect();
-    assert_eq!(rows, batch.record.curve, "every curve row arrives, in order");
+    assert_eq!(
+        rows, batch.record.curve,
+        "every curve row arrives, in order"
+    );
     let cracks: usize = seen
         .iter()
         .map(|e| match e {
@@ -90,7 +97,10 @@ fn reset_starts_over_and_parameters_change_mid_run() {
     }
     run.send(Command::Reset);
     wait_for(&run, &mut seen, |e| matches!(e, Event::Ready { .. }));
-    let s = run.snapshots.take().expect("a snapshot of the rebuilt specimen");
+    let s = run
+        .snapshots
+        .take()
+        .expect("a snapshot of the rebuilt specimen");
     assert_eq!(s.step, 0);
     assert!(s.cracks.is_empty());
 }
