@@ -35,8 +35,9 @@ fn fs_disk(in: DiskOut) -> @location(0) vec4<f32> {
         discard;
     }
     var rgb = in.colour.rgb;
-    // Outlines only where the disk is wide enough for the fill to stay visible inside them.
-    if (view.outline_px > 0.0 && in.radius_px > 3.0 * view.outline_px) {
+    // Outlines only where the disk is wide enough for the fill to dominate inside them; below
+    // that a dense specimen would turn grey with rims.
+    if (view.outline_px > 0.0 && in.radius_px > 5.0 * view.outline_px) {
         let edge = clamp(d - (in.radius_px - view.outline_px) + 0.5, 0.0, 1.0);
         rgb = mix(rgb, rgb * 0.55, edge);
     }

@@ -176,6 +176,10 @@ enum Command {
         /// close (the GUI benchmark).
         #[arg(long)]
         bench_s: Option<f64>,
+        /// Redraws per second at most (default 60; 4 on a software rasteriser such as llvmpipe,
+        /// which draws on the solver's cores). Input always redraws at once.
+        #[arg(long)]
+        max_fps: Option<f64>,
     },
     /// Parse and validate a scene without running it.
     Check { scene: PathBuf },
@@ -373,6 +377,7 @@ fn main() {
             screenshot,
             after_steps,
             bench_s,
+            max_fps,
         } => {
             // The same errors as `run` for a bad scene, before a window opens.
             match scene.as_deref().map(load_scene).transpose() {
@@ -384,6 +389,7 @@ fn main() {
                     screenshot_after_steps: *after_steps,
                     inspector: *inspector,
                     bench_s: *bench_s,
+                    max_fps: *max_fps,
                 }),
             }
         }

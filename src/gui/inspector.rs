@@ -12,8 +12,9 @@ use eframe::egui;
 use egui_plot::{Bar, BarChart, Legend, Plot};
 use glam::DVec2;
 
+/// The set's colour as the viewport draws its traces.
 fn colour(set: u32) -> egui::Color32 {
-    let [r, g, b] = palette::set_rgb(set as usize);
+    let [r, g, b] = palette::trace_rgb(set);
     egui::Color32::from_rgb(r, g, b)
 }
 

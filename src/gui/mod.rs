@@ -40,7 +40,12 @@ pub struct GuiOptions {
     pub inspector: bool,
     /// Measure frames per second over this many seconds of playing, print them, and close.
     pub bench_s: Option<f64>,
+    /// Redraw cap, frames per second (default: 60, or `SOFTWARE_FPS` on a software adapter).
+    pub max_fps: Option<f64>,
 }
+
+/// The default redraw cap on a software rasteriser (llvmpipe), which shares the solver's cores.
+pub const SOFTWARE_FPS: f64 = 4.0;
 
 /// Opens the window and runs until it is closed.
 pub fn run(opts: GuiOptions) -> anyhow::Result<()> {
@@ -166,6 +171,8 @@ struct App {
     velocity: f64,
     damping: f64,
     show_inspector: bool,
+    /// Redraws per second at most while nothing is touched (input always redraws at once).
+    max_fps: f64,
     // Scripted runs (smoke test, benchmark).
     opts: GuiOptions,
     shot_requested: bool,
@@ -176,6 +183,7 @@ struct App {
 
 impl App {
     fn new(cc: &eframe::CreationContext<'_>, scene: Scene, opts: GuiOptions) -> App {
+        let mut software = false;
         let can_draw = match &cc.wgpu_render_state {
             Some(rs) => {
                 let renderer = SceneRenderer::new(&rs.device, rs.target_format);
@@ -185,6 +193,7 @@ impl App {
                     "GUI drawing on {} — {:?}, {:?}",
                     info.name, info.backend, info.device_type
                 );
+                software = info.device_type == egui_wgpu::wgpu::DeviceType::Cpu;
                 true
             }
             None => false,
@@ -222,6 +231,8 @@ impl App {
             steps_per_frame: 200,
             step_count: 1000,
             show_inspector: opts.inspector,
+            // A software rasteriser draws on the solver's cores: redraw less often there.
+            max_fps: opts.max_fps.unwrap_or(if software { SOFTWARE_FPS } else { 60.0 }),
             opts,
             shot_requested: false,
             shot_done: Arc::new(AtomicBool::new(false)),
@@ -390,6 +401,15 @@ impl App {
                 self.export_message = Some(self.export());
             }
             ui.separator();
+            ui.add(
+                egui::DragValue::new(&mut self.max_fps)
+                    .range(0.5..=120.0)
+                    .suffix(" fps max"),
+            )
+            .on_hover_text(
+                "redraws per second while the solver runs; on a software rasteriser every frame \
+                 takes CPU from the solver",
+            );
             ui.toggle_value(&mut self.show_inspector, "fracture inspector");
         });
         if let Some(m) = &self.export_message {
@@ -549,18 +569,27 @@ impl App {
         ui.separator();
         ui.heading("Quasi-static checks");
         let loading = &self.scene.loading;
-        let row = self
-            .curves
-            .rows
+        // As the engine checks them: over the rows before the peak, once the stress is above a
+        // fifth of it (as `measurement` does); after the peak the lights keep the pre-peak worst.
+        let rows = &self.curves.rows;
+        let peak_at = rows
             .iter()
-            .rev()
-            .find(|r| r.stress > 0.05 * self.curves.peak_stress.max(1.0));
-        let (imbalance, energy) = row.map(checks).unwrap_or((0.0, 0.0));
+            .enumerate()
+            .max_by(|a, b| a.1.stress.total_cmp(&b.1.stress))
+            .map_or(0, |(k, _)| k);
+        let peak = self.curves.peak_stress;
+        let (imbalance, energy) = rows[..rows.len().min(peak_at + 1)]
+            .iter()
+            .filter(|r| r.stress > 0.2 * peak)
+            .map(checks)
+            .fold((0.0f64, 0.0f64), |(a, b), (x, y)| (a.max(x), b.max(y)));
+        let after = peak_at + 1 < rows.len();
+        let when = if after { "worst before the peak" } else { "worst so far" };
         indicator(
             ui,
             light(imbalance, loading.platen_balance_tolerance),
             &format!(
-                "platen balance {:.1} % (tolerance {:.0} %)",
+                "platen balance {:.1} % ({when}; tolerance {:.0} %)",
                 100.0 * imbalance,
                 100.0 * loading.platen_balance_tolerance
             ),
@@ -569,7 +598,7 @@ impl App {
             ui,
             light(energy, loading.energy_ratio_tolerance),
             &format!(
-                "kinetic/strain energy {:.1e} (tolerance {:.0e})",
+                "kinetic/strain energy {:.1e} ({when}; tolerance {:.0e})",
                 energy, loading.energy_ratio_tolerance
             ),
         );
@@ -834,13 +863,15 @@ impl App {
                 if t >= limit || self.results.is_some() {
                     let steps = self.snap.as_ref().map_or(0, |s| s.step) - s0;
                     println!(
-                        "GUI: {:.1} frames/s over {t:.1} s with {} particles; solver {:.3e} particle-steps/s ({} steps)",
+                        "GUI: {:.1} frames/s (cap {} fps) over {t:.1} s with {} particles; solver {:.3e} particle-steps/s ({} steps)",
                         (self.frames - f0) as f64 / t,
+                        self.max_fps,
                         self.particles,
                         self.particles as f64 * steps as f64 / t,
                         steps
                     );
                     ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+                    self.opts.bench_s = None;
                 }
             }
         }
@@ -888,7 +919,8 @@ impl eframe::App for App {
             self.show_inspector = open;
         }
         self.scripted(&ctx);
-        // The solver publishes ~30 snapshots a second; draw as they come.
-        ctx.request_repaint_after(std::time::Duration::from_millis(16));
+        // The solver publishes ~30 snapshots a second; draw them at most `max_fps` times a second
+        // (input is handled, and redrawn, at once whatever the cap).
+        ctx.request_repaint_after(std::time::Duration::from_secs_f64(1.0 / self.max_fps.max(0.5)));
     }
 }
