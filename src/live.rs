@@ -106,6 +106,12 @@ impl<T> Latest<T> {
         }
     }
 
+    /// Whether the reader has taken the last value (so a new one is worth making). False while
+    /// the reader holds the slot.
+    pub fn wanted(&self) -> bool {
+        self.slot.try_lock().is_ok_and(|s| s.is_none())
+    }
+
     /// Takes the newest value, if one came since the last take.
     pub fn take(&self) -> Option<T> {
         self.slot.lock().ok()?.take()
@@ -324,7 +330,10 @@ impl SolverThread {
                 }
             }
             // Flat out: check the clock every 64 steps only.
-            if self.speed == Speed::Max && steps.is_multiple_of(64) && t0.elapsed() >= PUBLISH_INTERVAL {
+            if self.speed == Speed::Max
+                && steps.is_multiple_of(64)
+                && t0.elapsed() >= PUBLISH_INTERVAL
+            {
                 break;
             }
         }
@@ -332,7 +341,10 @@ impl SolverThread {
         let new_cracks = test.cracks[self.cracks_sent..].to_vec();
         self.cracks_sent = test.cracks.len();
         let finished = test.stop.is_some();
-        let snapshot = test.snapshot();
+        // A snapshot costs a pass over the model: make one only when the last one was taken (a
+        // window drawing 4 frames a second takes 4), and always at a pause or the end.
+        let pausing = finished || (self.stepping == 0 && !self.playing);
+        let snapshot = (pausing || self.slot.wanted()).then(|| test.snapshot());
         let results = finished.then(|| analyse(&test.record()));
         for row in rows {
             self.emit(Event::Row(row));
@@ -345,7 +357,9 @@ impl SolverThread {
                 seconds_per_step: elapsed.as_secs_f64() / steps as f64,
             });
         }
-        self.slot.publish(snapshot);
+        if let Some(s) = snapshot {
+            self.slot.publish(s);
+        }
         if let Some(r) = results {
             if let Some(scene) = &self.scene {
                 for w in r.warnings(

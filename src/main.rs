@@ -150,6 +150,10 @@ enum Command {
         /// Frames timed with --render.
         #[arg(long, default_value_t = 20)]
         frames: usize,
+        /// Time the live run the GUI attaches to instead: play for this many seconds with a
+        /// reader taking 4 snapshots a second (as the GUI on a software rasteriser), no drawing.
+        #[arg(long, value_name = "S")]
+        live_s: Option<f64>,
     },
     /// Open the desktop window: the scene's test runs live on a solver thread while the window
     /// draws the specimen (cracks by kind), the stress–strain, AE and crack curves, and the
@@ -353,8 +357,11 @@ fn main() {
             render,
             size,
             frames,
+            live_s,
         } => {
-            if *render {
+            if let Some(s) = live_s {
+                cmd_bench_live(*particles, *s)
+            } else if *render {
                 cmd_bench_render(*particles, *size, *frames)
             } else {
                 cmd_bench(*particles, *steps, *joint_spacing)
@@ -1296,7 +1303,47 @@ fn cmd_bench_render(particles: usize, size: u32, frames: usize) -> Result<()> {
     Ok(())
 }
 
-fn cmd_bench(particles: usize, steps: u64, joint_spacing: Option<f64>) -> Result<()> {
+fn cmd_bench_live(particles: usize, seconds: f64) -> Result<()> {
+    use rockdem::live::{Command, Event, LiveRun};
+    let scene = bench_scene(particles, None)?;
+    let run = LiveRun::start(scene);
+    loop {
+        match run.next_event(Duration::from_secs(600)) {
+            Some(Event::Ready { particles, .. }) => {
+                eprintln!("live run of {particles} particles ready; playing for {seconds} s");
+                break;
+            }
+            Some(_) => {}
+            None => anyhow::bail!("the live run did not get ready"),
+        }
+    }
+    run.send(Command::Play);
+    let mut first: Option<(Instant, u64)> = None;
+    let mut last = (Instant::now(), 0u64);
+    let t0 = Instant::now();
+    let mut particles_n = 0;
+    while t0.elapsed().as_secs_f64() < seconds {
+        std::thread::sleep(Duration::from_millis(250));
+        if let Some(s) = run.snapshots.take() {
+            particles_n = s.pos.len();
+            let now = (Instant::now(), s.step);
+            first.get_or_insert(now);
+            last = now;
+        }
+        let _ = run.events();
+    }
+    let (t_a, s_a) = first.unwrap_or(last);
+    let dt = last.0.duration_since(t_a).as_secs_f64().max(1e-9);
+    println!(
+        "live run: {:.3e} particle-steps/s over {dt:.1} s ({} steps, {particles_n} particles, snapshots taken 4 a second)",
+        particles_n as f64 * (last.1 - s_a) as f64 / dt,
+        last.1 - s_a
+    );
+    Ok(())
+}
+
+/// The benchmark's specimen: Heishan material, 1:2 tall, about `particles` disks.
+fn bench_scene(particles: usize, joint_spacing: Option<f64>) -> Result<Scene> {
     let mut scene = Scene::from_ron_str("Scene(version: 1, name: \"bench\")", "bench")?;
     // Width:height 1:2 with Heishan's radii: area per particle ≈ π·1.805·Rmin² / (1 − n).
     let n = scene.specimen.porosity;
@@ -1313,6 +1360,11 @@ fn cmd_bench(particles: usize, steps: u64, joint_spacing: Option<f64>) -> Result
         // Bonded joints as strong as the rock, so that they carry load like the matrix.
         scene.joints.strength_ratio = Some(1.0);
     }
+    Ok(scene)
+}
+
+fn cmd_bench(particles: usize, steps: u64, joint_spacing: Option<f64>) -> Result<()> {
+    let scene = bench_scene(particles, joint_spacing)?;
     eprintln!(
         "building a {:.1} × {:.1} mm specimen of ~{particles} particles …",
         scene.specimen.width_m * 1e3,

@@ -183,6 +183,8 @@ struct App {
 
 impl App {
     fn new(cc: &eframe::CreationContext<'_>, scene: Scene, opts: GuiOptions) -> App {
+        // Light, like the offscreen pictures and the paper's figures; dark joint sets stay legible.
+        cc.egui_ctx.set_visuals(egui::Visuals::light());
         let mut software = false;
         let can_draw = match &cc.wgpu_render_state {
             Some(rs) => {
@@ -232,7 +234,9 @@ impl App {
             step_count: 1000,
             show_inspector: opts.inspector,
             // A software rasteriser draws on the solver's cores: redraw less often there.
-            max_fps: opts.max_fps.unwrap_or(if software { SOFTWARE_FPS } else { 60.0 }),
+            max_fps: opts
+                .max_fps
+                .unwrap_or(if software { SOFTWARE_FPS } else { 60.0 }),
             opts,
             shot_requested: false,
             shot_done: Arc::new(AtomicBool::new(false)),
@@ -584,7 +588,11 @@ impl App {
             .map(checks)
             .fold((0.0f64, 0.0f64), |(a, b), (x, y)| (a.max(x), b.max(y)));
         let after = peak_at + 1 < rows.len();
-        let when = if after { "worst before the peak" } else { "worst so far" };
+        let when = if after {
+            "worst before the peak"
+        } else {
+            "worst so far"
+        };
         indicator(
             ui,
             light(imbalance, loading.platen_balance_tolerance),
@@ -921,6 +929,8 @@ impl eframe::App for App {
         self.scripted(&ctx);
         // The solver publishes ~30 snapshots a second; draw them at most `max_fps` times a second
         // (input is handled, and redrawn, at once whatever the cap).
-        ctx.request_repaint_after(std::time::Duration::from_secs_f64(1.0 / self.max_fps.max(0.5)));
+        ctx.request_repaint_after(std::time::Duration::from_secs_f64(
+            1.0 / self.max_fps.max(0.5),
+        ));
     }
 }
