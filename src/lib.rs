@@ -19,6 +19,7 @@ pub mod measurement;
 pub mod model;
 pub mod particles;
 pub mod pattern;
+pub mod rev;
 pub mod scene;
 pub mod snapshot;
 pub mod solver;

@@ -1,0 +1,206 @@
+//! The representative elementary volume (REV): the specimen size beyond which a rock mass's
+//! measured behaviour stops depending on the specimen's size and on where and how it was cut.
+//!
+//! Two criteria, as the seed paper judges the REV twice (Section 3.3):
+//! - **From properties** (E, UCS or CIS): at each size there are samples over orientations and
+//!   network realisations. The REV is the smallest size from which on, for every larger size,
+//!   (a) the mean changes from one size to the next by at most `mean_tolerance` of the smaller
+//!   size's mean, and (b) the coefficient of variation of the samples is at most
+//!   `spread_tolerance`. Both must hold at every size from the REV up, so a series that settles
+//!   and then wanders again has its REV after the wandering.
+//! - **From failure patterns**: at each size, the patterns of the different orientations compared
+//!   pairwise with `pattern::similarity`. The REV is the smallest size from which on the mean
+//!   pairwise similarity is at least `similarity_threshold` at every larger size.
+//!
+//! A size is an REV only if at least one larger size confirms it. `None` means the tested sizes
+//! do not reach an REV under the criterion.
+
+use crate::pattern::{similarity, FailurePattern};
+use serde::{Deserialize, Serialize};
+
+/// The criteria, with the defaults the study uses.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RevCriteria {
+    /// Largest relative change of the mean between successive sizes. Default 0.05.
+    pub mean_tolerance: f64,
+    /// Largest coefficient of variation over orientations and realisations. Default 0.10.
+    pub spread_tolerance: f64,
+    /// Smallest mean pairwise similarity of the failure patterns across orientations.
+    /// Default 0.75.
+    pub similarity_threshold: f64,
+}
+
+impl Default for RevCriteria {
+    fn default() -> Self {
+        Self {
+            mean_tolerance: 0.05,
+            spread_tolerance: 0.10,
+            similarity_threshold: 0.75,
+        }
+    }
+}
+
+/// One size's samples of a property.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SizeSamples {
+    pub size_m: f64,
+    pub values: Vec<f64>,
+}
+
+/// Mean and sample standard deviation (NaN for no values; sd 0 for one).
+pub fn mean_sd(values: &[f64]) -> (f64, f64) {
+    if values.is_empty() {
+        return (f64::NAN, f64::NAN);
+    }
+    let n = values.len() as f64;
+    let m = values.iter().sum::<f64>() / n;
+    if values.len() < 2 {
+        return (m, 0.0);
+    }
+    let var = values.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (n - 1.0);
+    (m, var.sqrt())
+}
+
+/// The REV by the property criterion, over sizes given in any order.
+pub fn property_rev(series: &[SizeSamples], c: &RevCriteria) -> Option<f64> {
+    let mut s: Vec<&SizeSamples> = series.iter().filter(|s| !s.values.is_empty()).collect();
+    s.sort_by(|a, b| a.size_m.total_cmp(&b.size_m));
+    let stats: Vec<(f64, f64, f64)> = s
+        .iter()
+        .map(|x| {
+            let (m, sd) = mean_sd(&x.values);
+            (x.size_m, m, sd / m.abs().max(1e-300))
+        })
+        .collect();
+    // ok[k]: size k meets the spread limit, and its mean is within the tolerance of the next
+    // size's (the largest size has no next: the spread alone).
+    let ok: Vec<bool> = (0..stats.len())
+        .map(|k| {
+            let (_, m, cv) = stats[k];
+            let steady = match stats.get(k + 1) {
+                Some(&(_, next, _)) => (next - m).abs() <= c.mean_tolerance * m.abs(),
+                None => true,
+            };
+            cv <= c.spread_tolerance && steady
+        })
+        .collect();
+    first_of_tail(&ok).map(|k| stats[k].0)
+}
+
+/// Mean pairwise similarity of a set of patterns (1 for fewer than two).
+pub fn mean_pairwise_similarity(patterns: &[FailurePattern]) -> f64 {
+    let mut sum = 0.0;
+    let mut n = 0usize;
+    for i in 0..patterns.len() {
+        for j in i + 1..patterns.len() {
+            sum += similarity(&patterns[i], &patterns[j]);
+            n += 1;
+        }
+    }
+    if n == 0 {
+        1.0
+    } else {
+        sum / n as f64
+    }
+}
+
+/// The REV by the failure-pattern criterion: (size, mean pairwise similarity) per size.
+pub fn pattern_rev(similarities: &[(f64, f64)], c: &RevCriteria) -> Option<f64> {
+    let mut s = similarities.to_vec();
+    s.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let ok: Vec<bool> = s
+        .iter()
+        .map(|(_, sim)| *sim >= c.similarity_threshold)
+        .collect();
+    first_of_tail(&ok).map(|k| s[k].0)
+}
+
+/// The first index from which every entry is true — if at least two are (a size is an REV only
+/// when a larger one confirms it).
+fn first_of_tail(ok: &[bool]) -> Option<usize> {
+    let mut first = None;
+    for (k, &good) in ok.iter().enumerate().rev() {
+        if !good {
+            break;
+        }
+        first = Some(k);
+    }
+    first.filter(|&k| k + 1 < ok.len())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bonds::CrackKind;
+    use crate::pattern::CrackMark;
+    use glam::DVec2;
+
+    /// A synthetic scale effect with a known REV: the mean falls as 1 + 2·e^(−s) towards 1 and
+    /// the coefficient of variation shrinks as 0.45/s (three samples m − d, m, m + d have sample
+    /// sd d). With 5 % on the mean step and 10 % on the spread: the spread passes from 5 m on
+    /// (0.09; 0.1125 at 4 m), the mean step from 4 m on (4 → 5 m: 2.2 %; 3 → 4 m: 5.7 %).
+    #[test]
+    fn property_rev_of_a_known_series() {
+        let series: Vec<SizeSamples> = [0.5, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0, 13.0]
+            .iter()
+            .map(|&s: &f64| {
+                let m = 1.0 + 2.0 * (-s).exp();
+                let d = 0.45 / s * m;
+                SizeSamples {
+                    size_m: s,
+                    values: vec![m - d, m, m + d],
+                }
+            })
+            .collect();
+        for s in &series {
+            let (m, sd) = mean_sd(&s.values);
+            assert!((sd / m - 0.45 / s.size_m).abs() < 1e-9, "{}", s.size_m);
+        }
+        let c = RevCriteria::default();
+        assert_eq!(property_rev(&series, &c), Some(5.0));
+        // Looser spread: the mean criterion alone decides, so 4 m.
+        let loose = RevCriteria {
+            spread_tolerance: 1.0,
+            ..c
+        };
+        assert_eq!(property_rev(&series, &loose), Some(4.0));
+        // A series that wanders again at the largest size has no REV below it.
+        let mut wander = series.clone();
+        wander
+            .last_mut()
+            .unwrap()
+            .values
+            .iter_mut()
+            .for_each(|v| *v *= 1.3);
+        assert_eq!(property_rev(&wander, &c), None);
+    }
+
+    fn pattern(angle: f64, n: usize) -> FailurePattern {
+        FailurePattern {
+            lo: DVec2::ZERO,
+            hi: DVec2::ONE,
+            cracks: (0..n)
+                .map(|k| CrackMark {
+                    pos: DVec2::new((k as f64 + 0.5) / n as f64, (k as f64 + 0.5) / n as f64),
+                    angle_deg: angle,
+                    kind: CrackKind::Tensile,
+                })
+                .collect(),
+        }
+    }
+
+    #[test]
+    fn pattern_rev_is_where_orientations_stop_mattering() {
+        // Alike patterns score 1, a pattern at another angle in the same places scores lower.
+        let same = [pattern(30.0, 40), pattern(30.0, 40), pattern(30.0, 40)];
+        assert!((mean_pairwise_similarity(&same) - 1.0).abs() < 1e-12);
+        let differ = [pattern(30.0, 40), pattern(120.0, 40)];
+        assert!(mean_pairwise_similarity(&differ) < 0.75);
+        let sims = [(1.0, 0.4), (2.0, 0.6), (6.0, 0.8), (9.0, 0.82), (13.0, 0.9)];
+        assert_eq!(pattern_rev(&sims, &RevCriteria::default()), Some(6.0));
+        let late = [(1.0, 0.9), (2.0, 0.6), (6.0, 0.7), (9.0, 0.8), (13.0, 0.9)];
+        assert_eq!(pattern_rev(&late, &RevCriteria::default()), Some(9.0));
+        assert_eq!(pattern_rev(&[(13.0, 0.5)], &RevCriteria::default()), None);
+    }
+}
