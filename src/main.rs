@@ -128,6 +128,22 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+    /// The scale-effect / REV study of the scene's `rev` (seed paper Section 3.3): square
+    /// specimens of each size cut from DFN realisations at each orientation, tested in UCS.
+    /// Writes DIR/<run>/ per specimen (skipped when complete: a killed study resumes),
+    /// DIR/rev.csv, DIR/rev.png (E, UCS, CIS against size, per orientation, mean ± sd, REV
+    /// marked), DIR/rev.json (the REV by each property and by failure patterns, with the
+    /// criteria), and per size DIR/failure_sheet_<size>m.png across orientations.
+    Rev {
+        scene: PathBuf,
+        #[arg(long)]
+        out: PathBuf,
+        /// No GPU pictures (failure pictures and sheets).
+        #[arg(long)]
+        no_render: bool,
+        #[command(flatten)]
+        render: RenderArgs,
+    },
     /// Time the solver on a bonded specimen under compression: particle-steps per second.
     Bench {
         /// Approximate particle count of the specimen (2:1 tall, Heishan material).
@@ -302,6 +318,8 @@ enum InputError {
     NoSweep(String),
     #[error("{0}: the scene has no `dfn`")]
     NoDfn(String),
+    #[error("{0}: the scene has no `rev` study to run")]
+    NoRev(String),
 }
 
 /// The results are written but a picture is not (no adapter, or drawing failed): exit status 3.
@@ -377,6 +395,15 @@ fn main() {
             cmd_sweep(scene, out, style.as_ref(), cli.quiet)
         }
         Command::Dfn { scene, out } => cmd_dfn(scene, out),
+        Command::Rev {
+            scene,
+            out,
+            no_render,
+            render,
+        } => {
+            let style = (!*no_render).then(|| render.style());
+            cmd_rev(scene, out, style.as_ref(), cli.quiet)
+        }
         Command::Gui {
             scene,
             play,
@@ -924,39 +951,38 @@ fn cmd_calibrate(
     Ok(())
 }
 
-fn cmd_sweep(path: &Path, dir: &Path, style: Option<&Style>, quiet: bool) -> Result<()> {
+/// Runs each (name, scene) into DIR/name, `parallel` at a time, skipping those already complete
+/// (a killed study resumes), with a progress bar and one line per finished run.
+fn run_scenarios(
+    dir: &Path,
+    what: &str,
+    jobs: &[(String, &Scene)],
+    parallel: usize,
+    quiet: bool,
+) -> Result<()> {
     use rayon::prelude::*;
-    let base = load_scene(path)?;
-    let file = path.display().to_string();
-    let Some(sweep) = base.sweep.clone() else {
-        return Err(InputError::NoSweep(file).into());
-    };
-    let scenarios = rockdem::sweep::scenarios(&base, &file).map_err(InputError::from)?;
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    let complete = |s: &rockdem::sweep::Scenario| dir.join(&s.name).join("summary.json").exists();
-    let todo: Vec<_> = scenarios.iter().filter(|s| !complete(s)).collect();
+    let complete = |name: &str| dir.join(name).join("summary.json").exists();
+    let todo: Vec<_> = jobs.iter().filter(|(n, _)| !complete(n)).collect();
     eprintln!(
-        "{}: {} scenarios of {} = …, {} already complete in {}, {} at a time",
-        base.name,
-        scenarios.len(),
-        sweep.field,
-        scenarios.len() - todo.len(),
+        "{what}: {} runs, {} already complete in {}, {parallel} at a time",
+        jobs.len(),
+        jobs.len() - todo.len(),
         dir.display(),
-        sweep.parallel
     );
     let bar = if quiet {
         ProgressBar::hidden()
     } else {
-        ProgressBar::new(scenarios.len() as u64)
+        ProgressBar::new(jobs.len() as u64)
     };
     bar.set_style(
         ProgressStyle::with_template(
-            "{bar:40} {pos}/{len} scenarios [{elapsed_precise}, eta {eta}] {msg}",
+            "{bar:40} {pos}/{len} runs [{elapsed_precise}, eta {eta}] {msg}",
         )
         .expect("valid template"),
     );
-    bar.set_position((scenarios.len() - todo.len()) as u64);
-    // One line per finished scenario: above the bar on a terminal, plain lines in a log.
+    bar.set_position((jobs.len() - todo.len()) as u64);
+    // One line per finished run: above the bar on a terminal, plain lines in a log.
     let say = |line: String| {
         if bar.is_hidden() {
             eprintln!("{line}");
@@ -965,18 +991,17 @@ fn cmd_sweep(path: &Path, dir: &Path, style: Option<&Style>, quiet: bool) -> Res
         }
     };
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(sweep.parallel)
+        .num_threads(parallel)
         .thread_name(|k| format!("scenario-{k}"))
         .build()?;
-    let t0 = Instant::now();
     let failures: Vec<String> = pool.install(|| {
         todo.par_iter()
-            .filter_map(|s| {
+            .filter_map(|(name, scene)| {
                 let t = Instant::now();
-                let run = job::run(&s.scene, &mut job::Silent)
+                let run = job::run(scene, &mut job::Silent)
                     .map_err(anyhow::Error::from)
                     .and_then(|out| {
-                        output::write_run(&dir.join(&s.name), &s.scene, &out, t.elapsed().as_secs_f64())?;
+                        output::write_run(&dir.join(name), scene, &out, t.elapsed().as_secs_f64())?;
                         Ok(out)
                     });
                 bar.inc(1);
@@ -984,8 +1009,7 @@ fn cmd_sweep(path: &Path, dir: &Path, style: Option<&Style>, quiet: bool) -> Res
                     Ok(out) => {
                         let r = &out.results;
                         say(format!(
-                            "{}: UCS {:.1} MPa, E {:.2} GPa, CIS {}, cracks {}/{} matrix, {}/{} joint ({:.0} s)",
-                            s.name,
+                            "{name}: UCS {:.1} MPa, E {:.2} GPa, CIS {}, cracks {}/{} matrix, {}/{} joint, {} particles ({:.0} s)",
                             r.ucs / MPA,
                             r.young_tangent / 1e9,
                             r.cis.map(|v| format!("{:.1} MPa", v / MPA)).unwrap_or("-".into()),
@@ -993,23 +1017,42 @@ fn cmd_sweep(path: &Path, dir: &Path, style: Option<&Style>, quiet: bool) -> Res
                             r.cracks_shear,
                             r.cracks_joint_tensile,
                             r.cracks_joint_shear,
+                            out.specimen.model.particles.len(),
                             t.elapsed().as_secs_f64()
                         ));
                         None
                     }
-                    Err(e) => Some(format!("{}: {e:#}", s.name)),
+                    Err(e) => Some(format!("{name}: {e:#}")),
                 }
             })
             .collect()
     });
     bar.finish_and_clear();
     if !failures.is_empty() {
-        anyhow::bail!(
-            "{} scenarios failed:\n{}",
-            failures.len(),
-            failures.join("\n")
-        );
+        anyhow::bail!("{} runs failed:\n{}", failures.len(), failures.join("\n"));
     }
+    Ok(())
+}
+
+fn cmd_sweep(path: &Path, dir: &Path, style: Option<&Style>, quiet: bool) -> Result<()> {
+    let base = load_scene(path)?;
+    let file = path.display().to_string();
+    let Some(sweep) = base.sweep.clone() else {
+        return Err(InputError::NoSweep(file).into());
+    };
+    let scenarios = rockdem::sweep::scenarios(&base, &file).map_err(InputError::from)?;
+    let t0 = Instant::now();
+    let jobs: Vec<(String, &Scene)> = scenarios
+        .iter()
+        .map(|s| (s.name.clone(), &s.scene))
+        .collect();
+    run_scenarios(
+        dir,
+        &format!("{}: {} = …", base.name, sweep.field),
+        &jobs,
+        sweep.parallel,
+        quiet,
+    )?;
     let rows = output::write_sweep_table(&dir.join("sweep.csv"), &sweep.field, &scenarios, dir)?;
     output::write_sweep_pictures(dir, &base, &sweep, &scenarios, &rows)?;
     println!(
@@ -1055,6 +1098,172 @@ fn cmd_sweep(path: &Path, dir: &Path, style: Option<&Style>, quiet: bool) -> Res
         );
     }
     println!("failure pictures drawn; sheet {}", sheet.display());
+    Ok(())
+}
+
+fn cmd_rev(path: &Path, dir: &Path, style: Option<&Style>, quiet: bool) -> Result<()> {
+    use rockdem::rev::{mean_pairwise_similarity, pattern_rev, property_revs, scenarios, RevRow};
+    let base = load_scene(path)?;
+    let Some(spec) = base.rev.clone() else {
+        return Err(InputError::NoRev(path.display().to_string()).into());
+    };
+    let runs = scenarios(&base);
+    let t0 = Instant::now();
+    let jobs: Vec<(String, &Scene)> = runs.iter().map(|r| (r.name.clone(), &r.scene)).collect();
+    run_scenarios(
+        dir,
+        &format!(
+            "{}: {} sizes × {} orientations × {} realisations",
+            base.name,
+            spec.sizes_m.len(),
+            spec.orientations_deg.len(),
+            spec.realisations
+        ),
+        &jobs,
+        spec.parallel,
+        quiet,
+    )?;
+    let mut rows = Vec::new();
+    for r in &runs {
+        let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(
+            dir.join(&r.name).join("summary.json"),
+        )?)?;
+        let num = |k: &str| summary.get(k).and_then(|v| v.as_f64()).unwrap_or(f64::NAN);
+        let count = |k: &str| summary.get(k).and_then(|v| v.as_u64()).unwrap_or(0) as usize;
+        rows.push(RevRow {
+            size_m: r.size_m,
+            orientation_deg: r.orientation_deg,
+            realisation: r.realisation + 1,
+            particles: count("particles"),
+            young_gpa: num("young_gpa"),
+            ucs_mpa: num("ucs_mpa"),
+            cis_mpa: num("cis_mpa"),
+            cracks_tensile: count("cracks_tensile"),
+            cracks_shear: count("cracks_shear"),
+            cracks_joint_tensile: count("cracks_joint_tensile"),
+            cracks_joint_shear: count("cracks_joint_shear"),
+        });
+    }
+    let mut w = csv::Writer::from_path(dir.join("rev.csv"))?;
+    for r in &rows {
+        w.serialize(r)?;
+    }
+    w.flush()?;
+    let c = &spec.criteria;
+    let props = property_revs(&rows, c);
+    // Failure patterns: per size, the orientations of each realisation compared pairwise, the
+    // mean over realisations.
+    let mut by_size = Vec::new();
+    for &size in &spec.sizes_m {
+        let mut sims = Vec::new();
+        for real in 0..spec.realisations {
+            let mut patterns = Vec::new();
+            for r in runs
+                .iter()
+                .filter(|r| r.size_m == size && r.realisation == real)
+            {
+                patterns.push(output::read_pattern(&dir.join(&r.name))?.0);
+            }
+            sims.push(mean_pairwise_similarity(&patterns));
+        }
+        by_size.push((size, sims.iter().sum::<f64>() / sims.len().max(1) as f64));
+    }
+    let pattern = pattern_rev(&by_size, c);
+    let report = serde_json::json!({
+        "criteria": c,
+        "properties": props,
+        "pattern_similarity_by_size": by_size,
+        "pattern_rev_m": pattern,
+        "paper": {"rev_from_properties_m": 6.0, "rev_from_failure_patterns_m": 9.0},
+        "runs": rows.len(),
+        "wall_s": t0.elapsed().as_secs_f64(),
+    });
+    output::write_json(&dir.join("rev.json"), &report)?;
+    let orientation_index = |o: f64| {
+        spec.orientations_deg
+            .iter()
+            .position(|&x| x == o)
+            .unwrap_or(0)
+    };
+    let panels: Vec<rockdem::plot::RevPanel> = props
+        .iter()
+        .zip([("E", "GPa"), ("UCS", "MPa"), ("CIS", "MPa")])
+        .map(|(p, (name, unit))| rockdem::plot::RevPanel {
+            name,
+            unit,
+            samples: rows
+                .iter()
+                .map(|r| {
+                    let v = match name {
+                        "E" => r.young_gpa,
+                        "UCS" => r.ucs_mpa,
+                        _ => r.cis_mpa,
+                    };
+                    (r.size_m, v, orientation_index(r.orientation_deg))
+                })
+                .collect(),
+            mean_sd: p.by_size.iter().map(|b| (b.0, b.1, b.2)).collect(),
+            rev_m: p.rev_m,
+        })
+        .collect();
+    rockdem::plot::rev_png(
+        &dir.join("rev.png"),
+        &format!(
+            "{}: scale effect, {} realisation(s) per size",
+            base.name, spec.realisations
+        ),
+        &spec.orientations_deg,
+        &panels,
+    )?;
+    let show = |v: Option<f64>| v.map(|s| format!("{s} m")).unwrap_or("not reached".into());
+    println!(
+        "{} runs in {:.0} s; REV from E {}, from UCS {}, from CIS {}, from failure patterns {} (paper: 6 m from the properties, 9 m from the patterns)\ntable {}, plot {}, report {}",
+        rows.len(),
+        t0.elapsed().as_secs_f64(),
+        show(props[0].rev_m),
+        show(props[1].rev_m),
+        show(props[2].rev_m),
+        show(pattern),
+        dir.join("rev.csv").display(),
+        dir.join("rev.png").display(),
+        dir.join("rev.json").display()
+    );
+    let Some(style) = style else {
+        return Ok(());
+    };
+    // Per size, the first realisation across orientations, at one camera and scale.
+    let mut renderer = open_renderer().map_err(PicturesMissing)?;
+    for &size in &spec.sizes_m {
+        let sheet_runs: Vec<LabelledRun> = runs
+            .iter()
+            .zip(&rows)
+            .filter(|(r, _)| r.size_m == size && r.realisation == 0)
+            .map(|(r, row)| LabelledRun {
+                dir: dir.join(&r.name),
+                label: format!("θ = {}°: UCS {:.1} MPa", r.orientation_deg, row.ucs_mpa),
+            })
+            .collect();
+        let sheet = dir.join(format!("failure_sheet_{size}m.png"));
+        let title = format!(
+            "{} m, realisation 1: failure patterns ({})",
+            size,
+            legend_words()
+        );
+        render_runs(
+            &mut renderer,
+            &sheet_runs,
+            style,
+            FAILURE_FILE,
+            &Sheet {
+                path: &sheet,
+                title: &title,
+                columns: sheet_runs.len().max(1),
+                cell_px: 360,
+            },
+        )
+        .map_err(|e| PicturesMissing(format!("{e:#}")))?;
+    }
+    println!("failure sheets drawn per size in {}", dir.display());
     Ok(())
 }
 

@@ -545,3 +545,91 @@ pub fn dfn_statistics_png(
     root.present().map_err(err)?;
     Ok(())
 }
+
+/// One property of the REV study: every sample (size, value, orientation index) and the mean ±
+/// sd per size, and the REV size found, if any.
+pub struct RevPanel<'a> {
+    pub name: &'a str,
+    pub unit: &'a str,
+    pub samples: Vec<(f64, f64, usize)>,
+    pub mean_sd: Vec<(f64, f64, f64)>,
+    pub rev_m: Option<f64>,
+}
+
+/// E, UCS and CIS against specimen size (the paper's Fig. 12): samples coloured by orientation,
+/// the mean with ±1 sd bars over orientations and realisations, and the REV marked.
+pub fn rev_png(path: &Path, title: &str, orientations: &[f64], panels: &[RevPanel]) -> Result<()> {
+    register_font();
+    let root = BitMapBackend::new(path, (1000, 320 * panels.len() as u32 + 60)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let root = root.titled(title, ("sans-serif", 22)).map_err(err)?;
+    for (area, p) in root
+        .split_evenly((panels.len().max(1), 1))
+        .iter()
+        .zip(panels)
+    {
+        let x_hi = p.mean_sd.iter().map(|m| m.0).fold(0.0, f64::max) * 1.05 + 0.1;
+        let y_hi = p
+            .samples
+            .iter()
+            .map(|s| s.1)
+            .filter(|v| v.is_finite())
+            .fold(0.0, f64::max)
+            * 1.15
+            + 1e-9;
+        let mut chart = ChartBuilder::on(area)
+            .margin(10)
+            .x_label_area_size(40)
+            .y_label_area_size(70)
+            .build_cartesian_2d(0.0..x_hi, 0.0..y_hi)
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .x_desc("specimen size (m)")
+            .y_desc(format!("{} ({})", p.name, p.unit))
+            .label_style(("sans-serif", 15))
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()
+            .map_err(err)?;
+        for (k, theta) in orientations.iter().enumerate() {
+            let c = set_colour(k);
+            chart
+                .draw_series(
+                    p.samples
+                        .iter()
+                        .filter(|s| s.2 == k && s.1.is_finite())
+                        .map(move |s| Circle::new((s.0, s.1), 3, c.filled())),
+                )
+                .map_err(err)?
+                .label(format!("θ = {theta}°"))
+                .legend(move |(x, y)| Circle::new((x + 8, y), 4, c.filled()));
+        }
+        chart
+            .draw_series(LineSeries::new(
+                p.mean_sd.iter().map(|m| (m.0, m.1)),
+                BLACK.stroke_width(2),
+            ))
+            .map_err(err)?
+            .label("mean ± sd")
+            .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLACK.stroke_width(2)));
+        chart
+            .draw_series(p.mean_sd.iter().filter(|m| m.2.is_finite()).map(|m| {
+                PathElement::new([(m.0, m.1 - m.2), (m.0, m.1 + m.2)], BLACK.stroke_width(1))
+            }))
+            .map_err(err)?;
+        if let Some(r) = p.rev_m {
+            let c = RGBColor(200, 30, 30);
+            chart
+                .draw_series(std::iter::once(PathElement::new(
+                    [(r, 0.0), (r, y_hi)],
+                    c.stroke_width(2),
+                )))
+                .map_err(err)?
+                .label(format!("REV {r} m"))
+                .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], c.stroke_width(2)));
+        }
+        legend(&mut chart, SeriesLabelPosition::UpperRight, 13)?;
+    }
+    root.present().map_err(err)?;
+    Ok(())
+}

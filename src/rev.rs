@@ -16,7 +16,142 @@
 //! do not reach an REV under the criterion.
 
 use crate::pattern::{similarity, FailurePattern};
+use crate::scene::Scene;
 use serde::{Deserialize, Serialize};
+
+/// One specimen of the study.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RevScenario {
+    pub size_m: f64,
+    pub orientation_deg: f64,
+    /// 0-based.
+    pub realisation: usize,
+    /// Folder name: `s01.50m_o030_r1`.
+    pub name: String,
+    pub scene: Scene,
+}
+
+/// The study's specimens, size by size, realisation by realisation, orientation by orientation.
+/// Each is the base scene with: a square specimen of the size; Rmin such that it holds about
+/// `particles` disks (area per disk π·1.805·Rmin²/(1 − n) for radii uniform in [Rmin, 1.66 Rmin]);
+/// the study's platen speed; a network domain just large enough for the cut
+/// at any rotation (the diagonal, plus two mean trace lengths so traces that end near the edge
+/// are drawn whole); the rotation; and a seed per (size, realisation), the same for every
+/// orientation of a size, so the orientations of a size cut one network.
+pub fn scenarios(base: &Scene) -> Vec<RevScenario> {
+    let Some(spec) = &base.rev else {
+        return Vec::new();
+    };
+    let longest = base
+        .dfn
+        .as_ref()
+        .map(|d| {
+            d.sets
+                .iter()
+                .map(|s| s.trace_length_m.mean)
+                .fold(0.0, f64::max)
+        })
+        .unwrap_or(0.0);
+    let mut out = Vec::new();
+    for (k, &size) in spec.sizes_m.iter().enumerate() {
+        for r in 0..spec.realisations {
+            for &theta in &spec.orientations_deg {
+                let mut scene = base.clone();
+                scene.rev = None;
+                scene.sweep = None;
+                scene.seed = base.seed.wrapping_add(1000 * k as u64 + r as u64);
+                let n = scene.specimen.porosity;
+                scene.specimen.width_m = size;
+                scene.specimen.height_m = size;
+                scene.specimen.r_min_m = (size * size * (1.0 - n)
+                    / (spec.particles as f64 * std::f64::consts::PI * 1.805))
+                    .sqrt();
+                scene.loading.platen_velocity_m_s = spec.platen_velocity_m_s;
+                if let Some(d) = scene.dfn.as_mut() {
+                    let side = size * std::f64::consts::SQRT_2 + 2.0 * longest;
+                    d.domain_m = (side, side);
+                    d.specimen_rotation_deg = theta;
+                    d.import = true;
+                }
+                scene.name = format!("{} {size} m θ={theta}° r{}", base.name, r + 1);
+                out.push(RevScenario {
+                    size_m: size,
+                    orientation_deg: theta,
+                    realisation: r,
+                    name: format!("s{size:05.2}m_o{:03.0}_r{}", theta, r + 1),
+                    scene,
+                });
+            }
+        }
+    }
+    out
+}
+
+/// One finished specimen, as rev.csv has it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RevRow {
+    pub size_m: f64,
+    pub orientation_deg: f64,
+    pub realisation: usize,
+    pub particles: usize,
+    pub young_gpa: f64,
+    pub ucs_mpa: f64,
+    pub cis_mpa: f64,
+    pub cracks_tensile: usize,
+    pub cracks_shear: usize,
+    pub cracks_joint_tensile: usize,
+    pub cracks_joint_shear: usize,
+}
+
+/// Per property: the samples of each size and the REV they give.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PropertyRev {
+    pub property: String,
+    /// (size, mean, sd, samples) per size.
+    pub by_size: Vec<(f64, f64, f64, usize)>,
+    pub rev_m: Option<f64>,
+}
+
+/// The REV of each property (E, UCS, CIS) from the rows.
+pub fn property_revs(rows: &[RevRow], c: &RevCriteria) -> Vec<PropertyRev> {
+    let mut sizes: Vec<f64> = rows.iter().map(|r| r.size_m).collect();
+    sizes.sort_by(f64::total_cmp);
+    sizes.dedup();
+    type Getter = fn(&RevRow) -> f64;
+    let props: [(&str, Getter); 3] = [
+        ("young_gpa", |r| r.young_gpa),
+        ("ucs_mpa", |r| r.ucs_mpa),
+        ("cis_mpa", |r| r.cis_mpa),
+    ];
+    props
+        .iter()
+        .map(|(name, get)| {
+            let series: Vec<SizeSamples> = sizes
+                .iter()
+                .map(|&s| SizeSamples {
+                    size_m: s,
+                    values: rows
+                        .iter()
+                        .filter(|r| r.size_m == s)
+                        .map(get)
+                        .filter(|v| v.is_finite())
+                        .collect(),
+                })
+                .collect();
+            PropertyRev {
+                property: name.to_string(),
+                by_size: series
+                    .iter()
+                    .map(|x| {
+                        let (m, sd) = mean_sd(&x.values);
+                        (x.size_m, m, sd, x.values.len())
+                    })
+                    .collect(),
+                rev_m: property_rev(&series, c),
+            }
+        })
+        .collect()
+}
 
 /// The criteria, with the defaults the study uses.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

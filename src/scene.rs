@@ -69,6 +69,51 @@ pub struct Scene {
     /// into the specimen (cut at its size and rotation). Default None.
     #[serde(default)]
     pub dfn: Option<DfnSpec>,
+    /// The scale-effect study of `rockdem rev` (needs `dfn`). Default None.
+    #[serde(default)]
+    pub rev: Option<RevSpec>,
+}
+
+/// The scale-effect / REV study (seed paper Section 3.3): square specimens of each size cut from
+/// a DFN realisation at each orientation, for several realisations.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct RevSpec {
+    /// Specimen sizes (square side), m. Default the paper's 0.4, 0.5, 0.9, 1, 2, …, 13.
+    pub sizes_m: Vec<f64>,
+    /// Rotations of the specimen in the network, degrees. Default 0, 30, …, 150 (Fig. 11).
+    pub orientations_deg: Vec<f64>,
+    /// Network realisations per size (the same realisation for every orientation of a size).
+    /// Default 3.
+    pub realisations: usize,
+    /// Particles per specimen, about: Rmin follows from it and the size, so every specimen has
+    /// the same resolution in particles (and coarser grains at larger sizes). Default 2000.
+    pub particles: usize,
+    /// Platen speed of every test, m/s. The same at every size: the loading time to a given
+    /// strain over the wave's transit time across the specimen is ε·c/v whatever the size, so a
+    /// speed that is quasi-static for the lab specimen is for all (a fixed strain rate would make
+    /// the largest specimens dynamic). Default 0.1 (the Heishan UCS test's).
+    pub platen_velocity_m_s: f64,
+    /// Specimens run at the same time. Default 1 (each run uses every core).
+    pub parallel: usize,
+    /// The REV criteria.
+    pub criteria: crate::rev::RevCriteria,
+}
+
+impl Default for RevSpec {
+    fn default() -> Self {
+        let mut sizes = vec![0.4, 0.5, 0.9];
+        sizes.extend((1..=13).map(|s| s as f64));
+        Self {
+            sizes_m: sizes,
+            orientations_deg: vec![0.0, 30.0, 60.0, 90.0, 120.0, 150.0],
+            realisations: 3,
+            particles: 2000,
+            platen_velocity_m_s: 0.1,
+            parallel: 1,
+            criteria: crate::rev::RevCriteria::default(),
+        }
+    }
 }
 
 /// A discrete fracture network from field statistics (seed paper Table 3); see `dfn.rs` for
@@ -563,6 +608,57 @@ impl Scene {
         }
         self.validate_joints(file)?;
         self.validate_dfn(file)?;
+        if let Some(r) = &self.rev {
+            if self.dfn.is_none() {
+                return bad(
+                    "rev",
+                    "Some(..)".into(),
+                    "the REV study cuts specimens from a `dfn`: add one",
+                );
+            }
+            if r.sizes_m.is_empty() {
+                return bad("rev.sizes_m", "[]".into(), "needs at least one size");
+            }
+            for (k, v) in r.sizes_m.iter().enumerate() {
+                positive(&format!("rev.sizes_m[{k}]"), *v)?;
+            }
+            for (k, v) in r.orientations_deg.iter().enumerate() {
+                if !v.is_finite() {
+                    return bad(
+                        &format!("rev.orientations_deg[{k}]"),
+                        format!("{v}"),
+                        "must be a number",
+                    );
+                }
+            }
+            if r.orientations_deg.is_empty() {
+                return bad(
+                    "rev.orientations_deg",
+                    "[]".into(),
+                    "needs at least one orientation",
+                );
+            }
+            if r.realisations == 0 {
+                return bad("rev.realisations", "0".into(), "must be at least 1");
+            }
+            if r.particles < 50 {
+                return bad(
+                    "rev.particles",
+                    format!("{}", r.particles),
+                    "must be at least 50",
+                );
+            }
+            positive("rev.platen_velocity_m_s", r.platen_velocity_m_s)?;
+            if r.parallel == 0 {
+                return bad("rev.parallel", "0".into(), "must be at least 1");
+            }
+            positive("rev.criteria.mean_tolerance", r.criteria.mean_tolerance)?;
+            positive("rev.criteria.spread_tolerance", r.criteria.spread_tolerance)?;
+            positive(
+                "rev.criteria.similarity_threshold",
+                r.criteria.similarity_threshold,
+            )?;
+        }
         if let Some(sw) = &self.sweep {
             if sw.values.is_empty() {
                 return bad(

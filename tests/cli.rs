@@ -322,3 +322,54 @@ fn no_adapter_leaves_the_results_and_exits_3() {
     assert!(out.join("summary.json").exists() && out.join("final.snap").exists());
     assert!(!out.join("failure.png").exists());
 }
+
+/// The REV study end to end on a tiny grid: one folder per specimen, rev.csv with a row each,
+/// rev.json with the REV by every criterion, rev.png and a failure sheet per size; run again, it
+/// redoes nothing.
+#[test]
+fn a_tiny_rev_study_is_complete_and_resumes() {
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/scenes/tiny_rev.ron");
+    let out = scratch("rev").join("rev");
+    let run = || {
+        rockdem()
+            .args(["--quiet", "rev"])
+            .arg(&scene)
+            .arg("--out")
+            .arg(&out)
+            .args(["--size", "200"])
+            .output()
+            .unwrap()
+    };
+    let first = run();
+    assert!(
+        first.status.success(),
+        "{}",
+        String::from_utf8_lossy(&first.stderr)
+    );
+    let table = std::fs::read_to_string(out.join("rev.csv")).unwrap();
+    assert_eq!(table.lines().count(), 1 + 3 * 2, "{table}");
+    assert!(
+        table.starts_with("size_m,orientation_deg,realisation,particles,young_gpa,ucs_mpa,cis_mpa")
+    );
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("rev.json")).unwrap()).unwrap();
+    assert_eq!(report["properties"].as_array().unwrap().len(), 3);
+    assert_eq!(
+        report["pattern_similarity_by_size"]
+            .as_array()
+            .unwrap()
+            .len(),
+        3
+    );
+    for f in [
+        "rev.png",
+        "failure_sheet_0.4m.png",
+        "s00.60m_o090_r1/failure.png",
+    ] {
+        assert!(out.join(f).exists(), "{f}");
+    }
+    let again = run();
+    let stderr = String::from_utf8_lossy(&again.stderr);
+    assert!(again.status.success(), "{stderr}");
+    assert!(stderr.contains("6 already complete"), "{stderr}");
+}
