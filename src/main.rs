@@ -661,7 +661,7 @@ fn cmd_run(path: &Path, dir: &Path, opts: RunOptions, quiet: bool) -> Result<()>
                     eprintln!(
                         "{} frames in {}: {:.0} ms each to draw, {:.0} ms to write",
                         stats.frames,
-                        staging.path("frames").display(),
+                        dir.join("frames").display(),
                         1e3 * stats.render_s / stats.frames as f64,
                         1e3 * stats.write_s / stats.frames as f64
                     );
