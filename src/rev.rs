@@ -34,7 +34,8 @@ pub struct RevScenario {
 /// The study's specimens, size by size, realisation by realisation, orientation by orientation.
 /// Each is the base scene with: a square specimen of the size; Rmin such that it holds about
 /// `particles` disks (area per disk π·1.805·Rmin²/(1 − n) for radii uniform in [Rmin, 1.66 Rmin]);
-/// the study's platen speed; a network domain just large enough for the cut
+/// the study's platen speed; the joint stiffness per area scaled with 1/Rmin (so a joint contact
+/// stays as stiff as at the base resolution); a network domain just large enough for the cut
 /// at any rotation (the diagonal, plus two mean trace lengths so traces that end near the edge
 /// are drawn whole); the rotation; and a seed per (size, realisation), the same for every
 /// orientation of a size, so the orientations of a size cut one network.
@@ -67,6 +68,13 @@ pub fn scenarios(base: &Scene) -> Vec<RevScenario> {
                     / (spec.particles as f64 * std::f64::consts::PI * 1.805))
                     .sqrt();
                 scene.loading.platen_velocity_m_s = spec.platen_velocity_m_s;
+                // The joint stiffness is per unit area of a contact's section (2·min R·t), which
+                // grows with the grains: scaled by Rmin_base / Rmin, a joint contact keeps the
+                // stiffness in N/m it has at the base scene's resolution (as stiff as a grain
+                // contact, the reading of Table 2), instead of stiffening with the grain size.
+                let scale = base.specimen.r_min_m / scene.specimen.r_min_m;
+                scene.joints.normal_stiffness_pa_per_m *= scale;
+                scene.joints.shear_stiffness_pa_per_m *= scale;
                 if let Some(d) = scene.dfn.as_mut() {
                     let side = size * std::f64::consts::SQRT_2 + 2.0 * longest;
                     d.domain_m = (side, side);
@@ -309,6 +317,40 @@ mod tests {
             .iter_mut()
             .for_each(|v| *v *= 1.3);
         assert_eq!(property_rev(&wander, &c), None);
+    }
+
+    /// The study's specimens: every size × realisation × orientation, the orientations of a size
+    /// and realisation sharing one seed, the particle budget kept, and a joint contact's
+    /// stiffness (per-area value × section ∝ Rmin) the same at every size.
+    #[test]
+    fn scenarios_keep_the_particle_budget_and_the_joint_contact_stiffness() {
+        let text = std::fs::read_to_string(
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/scenes/tiny_rev.ron"),
+        )
+        .unwrap();
+        let base = Scene::from_ron_str(&text, "tiny_rev.ron").unwrap();
+        let runs = scenarios(&base);
+        assert_eq!(runs.len(), 3 * 2);
+        let k0 = base.joints.normal_stiffness_pa_per_m * base.specimen.r_min_m;
+        for r in &runs {
+            let s = &r.scene;
+            let k = s.joints.normal_stiffness_pa_per_m * s.specimen.r_min_m;
+            assert!((k / k0 - 1.0).abs() < 1e-12);
+            let area_per_disk = std::f64::consts::PI * 1.805 * s.specimen.r_min_m.powi(2)
+                / (1.0 - s.specimen.porosity);
+            let n = s.specimen.width_m * s.specimen.height_m / area_per_disk;
+            assert!((n / 250.0 - 1.0).abs() < 1e-9, "{n}");
+            assert_eq!(
+                s.dfn.as_ref().unwrap().specimen_rotation_deg,
+                r.orientation_deg
+            );
+            assert!(s.rev.is_none());
+        }
+        assert_eq!(
+            runs[0].scene.seed, runs[1].scene.seed,
+            "orientations of a size share a network"
+        );
+        assert_ne!(runs[0].scene.seed, runs[2].scene.seed, "sizes do not");
     }
 
     fn pattern(angle: f64, n: usize) -> FailurePattern {
