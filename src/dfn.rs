@@ -289,6 +289,41 @@ fn mean_sd(v: &[f64]) -> (f64, f64) {
     (m, var.sqrt())
 }
 
+/// Scan lines across traces: `scan_lines` lines along the normal of `along`, spread over 80 % of
+/// the window lo–hi along `along` and clipped to it. Returns the crossings, the scanned length
+/// and the spacings between successive crossings on each line.
+fn scan(
+    traces: &[(DVec2, DVec2)],
+    along: DVec2,
+    lo: DVec2,
+    hi: DVec2,
+    scan_lines: usize,
+) -> (usize, f64, Vec<f64>) {
+    let normal = DVec2::new(-along.y, along.x);
+    let centre = 0.5 * (lo + hi);
+    let reach = (hi - lo).length();
+    let (mut hits, mut scanned, mut spacings) = (0usize, 0.0, Vec::new());
+    for s in 0..scan_lines {
+        let offset = ((s as f64 + 0.5) / scan_lines as f64 - 0.5) * 0.8 * reach;
+        let p = centre + along * offset;
+        let Some((a, b)) = clip_segment(p - normal * reach, p + normal * reach, lo, hi) else {
+            continue;
+        };
+        let len = (b - a).length();
+        scanned += len;
+        // Position along the scan line of each crossing.
+        let mut ts: Vec<f64> = traces
+            .iter()
+            .filter_map(|&(p, q)| Joint { a: p, b: q, set: 0 }.crossing(a, b))
+            .map(|u| u * len)
+            .collect();
+        ts.sort_by(f64::total_cmp);
+        hits += ts.len();
+        spacings.extend(ts.windows(2).map(|w| w[1] - w[0]));
+    }
+    (hits, scanned, spacings)
+}
+
 /// Statistics of each set of a network over its domain; `scan_lines` scan lines per set.
 pub fn statistics(net: &Network, sets: &[FractureSet], scan_lines: usize) -> Vec<SetStatistics> {
     let (lo, hi) = (net.lo, net.hi);
@@ -316,32 +351,7 @@ pub fn statistics(net: &Network, sets: &[FractureSet], scan_lines: usize) -> Vec
             // Scan lines along the mean normal, spread across the domain.
             let dip = set.dip_deg.mean.to_radians();
             let along = DVec2::new(dip.cos(), dip.sin());
-            let normal = DVec2::new(-along.y, along.x);
-            let centre = 0.5 * (lo + hi);
-            let reach = (hi - lo).length();
-            let mut hits_total = 0usize;
-            let mut scan_length = 0.0;
-            let mut spacings = Vec::new();
-            for s in 0..scan_lines {
-                let offset = ((s as f64 + 0.5) / scan_lines as f64 - 0.5) * 0.8 * reach;
-                let p = centre + along * offset;
-                let (a, b) = (p - normal * reach, p + normal * reach);
-                let Some((a, b)) = clip_segment(a, b, lo, hi) else {
-                    continue;
-                };
-                scan_length += (b - a).length();
-                // Position along the scan line of each crossing.
-                let mut ts = Vec::new();
-                for &(p, q) in &clipped {
-                    let tr = Joint { a: p, b: q, set: 0 };
-                    if let Some(u) = tr.crossing(a, b) {
-                        ts.push(u * (b - a).length());
-                    }
-                }
-                ts.sort_by(f64::total_cmp);
-                hits_total += ts.len();
-                spacings.extend(ts.windows(2).map(|w| w[1] - w[0]));
-            }
+            let (hits_total, scan_length, spacings) = scan(&clipped, along, lo, hi, scan_lines);
             let (dip_mean_deg, dip_sd_deg) = mean_sd(&dips);
             let (length_mean_m, length_sd_m) = mean_sd(&lengths);
             let (spacing_mean_m, spacing_sd_m) = mean_sd(&spacings);
@@ -442,28 +452,7 @@ pub fn trace_statistics(
             let dip_sd_deg = mean_sd(&deviations).1;
             let lengths: Vec<f64> = clipped.iter().map(|(a, b)| (*b - *a).length()).collect();
             let along = DVec2::new(mean.to_radians().cos(), mean.to_radians().sin());
-            let normal = DVec2::new(-along.y, along.x);
-            let centre = 0.5 * (lo + hi);
-            let reach = (hi - lo).length();
-            let (mut hits, mut scanned, mut spacings) = (0usize, 0.0, Vec::new());
-            for s in 0..scan_lines {
-                let offset = ((s as f64 + 0.5) / scan_lines as f64 - 0.5) * 0.8 * reach;
-                let p = centre + along * offset;
-                let Some((a, b)) = clip_segment(p - normal * reach, p + normal * reach, lo, hi)
-                else {
-                    continue;
-                };
-                let len = (b - a).length();
-                scanned += len;
-                let mut ts: Vec<f64> = clipped
-                    .iter()
-                    .filter_map(|&(p, q)| Joint { a: p, b: q, set }.crossing(a, b))
-                    .map(|u| u * len)
-                    .collect();
-                ts.sort_by(f64::total_cmp);
-                hits += ts.len();
-                spacings.extend(ts.windows(2).map(|w| w[1] - w[0]));
-            }
+            let (hits, scanned, spacings) = scan(&clipped, along, lo, hi, scan_lines);
             let (length_mean_m, length_sd_m) = mean_sd(&lengths);
             TraceStatistics {
                 set,
