@@ -280,7 +280,8 @@ pub struct SetStatistics {
     pub requested_spacing_sd_m: f64,
 }
 
-fn mean_sd(v: &[f64]) -> (f64, f64) {
+/// Mean and sample standard deviation (NaN for no values; sd 0 for one).
+pub fn mean_sd(v: &[f64]) -> (f64, f64) {
     if v.is_empty() {
         return (f64::NAN, f64::NAN);
     }

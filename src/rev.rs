@@ -15,6 +15,7 @@
 //! A size is an REV only if at least one larger size confirms it. `None` means the tested sizes
 //! do not reach an REV under the criterion.
 
+pub use crate::dfn::mean_sd;
 use crate::pattern::{similarity, FailurePattern};
 use crate::scene::Scene;
 use serde::{Deserialize, Serialize};
@@ -189,20 +190,6 @@ impl Default for RevCriteria {
 pub struct SizeSamples {
     pub size_m: f64,
     pub values: Vec<f64>,
-}
-
-/// Mean and sample standard deviation (NaN for no values; sd 0 for one).
-pub fn mean_sd(values: &[f64]) -> (f64, f64) {
-    if values.is_empty() {
-        return (f64::NAN, f64::NAN);
-    }
-    let n = values.len() as f64;
-    let m = values.iter().sum::<f64>() / n;
-    if values.len() < 2 {
-        return (m, 0.0);
-    }
-    let var = values.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (n - 1.0);
-    (m, var.sqrt())
 }
 
 /// The REV by the property criterion, over sizes given in any order.
