@@ -11,7 +11,7 @@
 //! conditioned on positive values.
 
 use rand::Rng;
-use rand_distr::{Distribution, Normal};
+use rand_distr::{Distribution, Normal, Weibull};
 use serde::{Deserialize, Serialize};
 
 /// An intact contact bond; its strengths are forces, N.
@@ -68,12 +68,14 @@ pub fn bond_section(r1: f64, r2: f64, thickness: f64) -> f64 {
     2.0 * r1.min(r2) * thickness
 }
 
-/// A truncated normal distribution of strength (any unit): mean and standard deviation of the
-/// parent normal, draws at or below zero rejected.
+/// A distribution of strength (any unit): by default a truncated normal (mean and standard
+/// deviation of the parent normal, draws at or below zero rejected); or a Weibull distribution
+/// of modulus m with the given mean (scale λ = mean / Γ(1 + 1/m)), for the heterogeneity effect.
 #[derive(Debug, Clone, Copy)]
 pub struct StrengthDistribution {
     mean: f64,
     normal: Option<Normal<f64>>,
+    weibull: Option<Weibull<f64>>,
 }
 
 impl StrengthDistribution {
@@ -83,10 +85,27 @@ impl StrengthDistribution {
         } else {
             None
         };
-        Self { mean, normal }
+        Self {
+            mean,
+            normal,
+            weibull: None,
+        }
+    }
+
+    /// Weibull strengths of modulus `m` (≥ 1) and mean `mean` (> 0).
+    pub fn weibull(mean: f64, m: f64) -> Self {
+        let scale = mean / libm::tgamma(1.0 + 1.0 / m);
+        Self {
+            mean,
+            normal: None,
+            weibull: Some(Weibull::new(scale, m).expect("positive scale and modulus")),
+        }
     }
 
     pub fn sample<R: Rng>(&self, rng: &mut R) -> f64 {
+        if let Some(w) = self.weibull {
+            return w.sample(rng);
+        }
         let Some(normal) = self.normal else {
             return self.mean.max(0.0);
         };
@@ -122,6 +141,26 @@ mod tests {
         // 25/sqrt(2e5) = 0.056, so 0.3 is 5 standard errors.
         assert!((mean - 100.0).abs() < 0.3, "mean {mean}");
         assert!((var.sqrt() - 25.0).abs() < 0.3, "sd {}", var.sqrt());
+    }
+
+    /// Weibull of modulus m: mean as asked, coefficient of variation
+    /// √(Γ(1 + 2/m) / Γ(1 + 1/m)² − 1) (0.3634 for m = 3). Tolerances: 5 sampling standard errors.
+    #[test]
+    fn weibull_strengths_have_the_mean_and_the_spread_of_their_modulus() {
+        let d = StrengthDistribution::weibull(100.0, 3.0);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        let n = 200_000;
+        let draws: Vec<f64> = (0..n).map(|_| d.sample(&mut rng)).collect();
+        let mean = draws.iter().sum::<f64>() / n as f64;
+        let sd = (draws.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n as f64).sqrt();
+        let g1 = libm::tgamma(1.0 + 1.0 / 3.0);
+        let cv = (libm::tgamma(1.0 + 2.0 / 3.0) / (g1 * g1) - 1.0).sqrt();
+        assert!((cv - 0.3634).abs() < 1e-3, "{cv}");
+        assert!(
+            (mean - 100.0).abs() < 5.0 * 36.34 / (n as f64).sqrt(),
+            "{mean}"
+        );
+        assert!((sd / mean - cv).abs() < 0.005, "{}", sd / mean);
     }
 
     #[test]

@@ -39,6 +39,11 @@ pub struct Contact {
     pub shear_force: f64,
     /// The contact bond, while intact.
     pub bond: Option<ContactBond>,
+    /// An open gap the faces must close before the contact carries load, m (a pre-existing
+    /// microcrack, `effects.microcracks`; 0 for every other contact). Only unbonded contacts
+    /// have one; it lasts while the pair stays a neighbour.
+    #[serde(default)]
+    pub gap: f64,
 }
 
 impl Contact {
@@ -48,6 +53,7 @@ impl Contact {
             j,
             shear_force: 0.0,
             bond: None,
+            gap: 0.0,
         }
     }
 }
@@ -152,7 +158,8 @@ pub fn linear_contact_bond(
     let arm_i = ri - 0.5 * overlap;
     let arm_j = rj - 0.5 * overlap;
     let vs = (bj.vel - bi.vel).dot(t) - arm_j * bj.spin - arm_i * bi.spin;
-    let fn_ = law.kn * overlap;
+    let closure = overlap - contact.gap;
+    let fn_ = law.kn * closure;
     let mut fs = contact.shear_force - law.ks * vs * dt;
     let mut crack = None;
     if let Some(bond) = contact.bond {
@@ -166,7 +173,7 @@ pub fn linear_contact_bond(
         }
     }
     if contact.bond.is_none() {
-        if overlap <= 0.0 {
+        if closure <= 0.0 {
             contact.shear_force = 0.0;
             return (ContactForce::default(), crack);
         }
@@ -235,6 +242,35 @@ mod tests {
         );
         assert_eq!(f, ContactForce::default());
         assert_eq!(c.shear_force, 0.0);
+    }
+
+    /// A microcrack's gap: overlapping by 0.1 with a gap of 0.04, the contact pushes with
+    /// kn·(0.1 − 0.04); with a gap larger than the overlap it carries nothing.
+    #[test]
+    fn a_microcrack_carries_load_only_once_its_gap_has_closed() {
+        let mut c = Contact::new(0, 1);
+        c.gap = 0.04;
+        let (f, _) = linear_contact_bond(
+            &law(),
+            &body(0.0, 0.0),
+            1.0,
+            &body(1.9, 0.0),
+            1.0,
+            &mut c,
+            1e-6,
+        );
+        assert!((f.on_j.x - 1.0e9 * 0.06).abs() < 1e-3, "{}", f.on_j.x);
+        c.gap = 0.15;
+        let (f, _) = linear_contact_bond(
+            &law(),
+            &body(0.0, 0.0),
+            1.0,
+            &body(1.9, 0.0),
+            1.0,
+            &mut c,
+            1e-6,
+        );
+        assert_eq!(f, ContactForce::default());
     }
 
     #[test]

@@ -1102,35 +1102,46 @@ fn cmd_sweep(path: &Path, dir: &Path, style: Option<&Style>, quiet: bool) -> Res
 }
 
 fn cmd_rev(path: &Path, dir: &Path, style: Option<&Style>, quiet: bool) -> Result<()> {
-    use rockdem::rev::{mean_pairwise_similarity, pattern_rev, property_revs, scenarios, RevRow};
+    use rockdem::rev::{
+        directional_ucs, mean_pairwise_similarity, pattern_rev, property_revs,
+        resolution_scenarios, scenarios, RevRow, RevScenario,
+    };
     let base = load_scene(path)?;
     let Some(spec) = base.rev.clone() else {
         return Err(InputError::NoRev(path.display().to_string()).into());
     };
     let runs = scenarios(&base);
+    let checks = resolution_scenarios(&base);
     let t0 = Instant::now();
-    let jobs: Vec<(String, &Scene)> = runs.iter().map(|r| (r.name.clone(), &r.scene)).collect();
+    let jobs: Vec<(String, &Scene)> = runs
+        .iter()
+        .chain(&checks)
+        .map(|r| (r.name.clone(), &r.scene))
+        .collect();
     run_scenarios(
         dir,
         &format!(
-            "{}: {} sizes × {} orientations × {} realisations",
+            "{}: {} sizes × {} orientations × {} realisations{}",
             base.name,
             spec.sizes_m.len(),
             spec.orientations_deg.len(),
-            spec.realisations
+            spec.realisations,
+            spec.resolution
+                .as_ref()
+                .map(|r| format!(", and {} m at {} resolutions", r.size_m, r.particles.len()))
+                .unwrap_or_default()
         ),
         &jobs,
         spec.parallel,
         quiet,
     )?;
-    let mut rows = Vec::new();
-    for r in &runs {
+    let row_of = |r: &RevScenario| -> Result<RevRow> {
         let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(
             dir.join(&r.name).join("summary.json"),
         )?)?;
         let num = |k: &str| summary.get(k).and_then(|v| v.as_f64()).unwrap_or(f64::NAN);
         let count = |k: &str| summary.get(k).and_then(|v| v.as_u64()).unwrap_or(0) as usize;
-        rows.push(RevRow {
+        Ok(RevRow {
             size_m: r.size_m,
             orientation_deg: r.orientation_deg,
             realisation: r.realisation + 1,
@@ -1142,13 +1153,20 @@ fn cmd_rev(path: &Path, dir: &Path, style: Option<&Style>, quiet: bool) -> Resul
             cracks_shear: count("cracks_shear"),
             cracks_joint_tensile: count("cracks_joint_tensile"),
             cracks_joint_shear: count("cracks_joint_shear"),
-        });
+        })
+    };
+    let rows = runs.iter().map(row_of).collect::<Result<Vec<_>>>()?;
+    let check_rows = checks.iter().map(row_of).collect::<Result<Vec<_>>>()?;
+    for (file, rows) in [("rev.csv", &rows), ("resolution.csv", &check_rows)] {
+        if rows.is_empty() {
+            continue;
+        }
+        let mut w = csv::Writer::from_path(dir.join(file))?;
+        for r in rows {
+            w.serialize(r)?;
+        }
+        w.flush()?;
     }
-    let mut w = csv::Writer::from_path(dir.join("rev.csv"))?;
-    for r in &rows {
-        w.serialize(r)?;
-    }
-    w.flush()?;
     let c = &spec.criteria;
     let props = property_revs(&rows, c);
     // Failure patterns: per size, the orientations of each realisation compared pairwise, the
@@ -1169,12 +1187,72 @@ fn cmd_rev(path: &Path, dir: &Path, style: Option<&Style>, quiet: bool) -> Resul
         by_size.push((size, sims.iter().sum::<f64>() / sims.len().max(1) as f64));
     }
     let pattern = pattern_rev(&by_size, c);
+    // Directional UCS at 6 m (the paper's) and at the REV by UCS (or, when none is reached, the
+    // largest size).
+    let largest = spec.sizes_m.iter().copied().fold(f64::NAN, f64::max);
+    let mut polar = Vec::new();
+    if let Some(d) = directional_ucs(&rows, 6.0) {
+        polar.push(("6 m (the paper's REV)".to_string(), d));
+    }
+    let (rev_size, rev_label) = match props[1].rev_m {
+        Some(s) => (s, format!("{s} m (REV by UCS)")),
+        None => (largest, format!("{largest} m (largest; no REV by UCS)")),
+    };
+    if rev_size != 6.0 {
+        if let Some(d) = directional_ucs(&rows, rev_size) {
+            polar.push((rev_label, d));
+        }
+    }
+    // The resolution check per particle count: mean and sd over orientations and realisations.
+    let resolution: Vec<serde_json::Value> = spec
+        .resolution
+        .iter()
+        .flat_map(|res| res.particles.iter().map(move |&n| (res.size_m, n)))
+        .map(|(size, n)| {
+            let pick: Vec<&RevRow> = checks
+                .iter()
+                .zip(&check_rows)
+                .filter(|(s, _)| s.particles == n)
+                .map(|(_, r)| r)
+                .collect();
+            let stat = |get: fn(&RevRow) -> f64| {
+                let v: Vec<f64> = pick
+                    .iter()
+                    .map(|r| get(r))
+                    .filter(|v| v.is_finite())
+                    .collect();
+                rockdem::rev::mean_sd(&v)
+            };
+            let (e, e_sd) = stat(|r| r.young_gpa);
+            let (u, u_sd) = stat(|r| r.ucs_mpa);
+            let (ci, ci_sd) = stat(|r| r.cis_mpa);
+            let (p, _) = stat(|r| r.particles as f64);
+            serde_json::json!({
+                "size_m": size, "particles_requested": n, "particles_mean": p,
+                "young_gpa": [e, e_sd], "ucs_mpa": [u, u_sd], "cis_mpa": [ci, ci_sd],
+                "specimens": pick.len(),
+            })
+        })
+        .collect();
     let report = serde_json::json!({
         "criteria": c,
         "properties": props,
         "pattern_similarity_by_size": by_size,
         "pattern_rev_m": pattern,
-        "paper": {"rev_from_properties_m": 6.0, "rev_from_failure_patterns_m": 9.0},
+        "directional_ucs": polar.iter().map(|(l, d)| serde_json::json!({"label": l, "ucs": d})).collect::<Vec<_>>(),
+        "resolution": resolution,
+        "hoek_brown_mass_ucs_mpa": spec.intact_ucs_mpa.map(|ci| {
+            [40.0, 50.0, 60.0, 70.0, 80.0]
+                .iter()
+                .map(|&gsi| serde_json::json!({"gsi": gsi, "ucs_mpa": rockdem::rev::hoek_brown_mass_ucs(ci, gsi)}))
+                .collect::<Vec<_>>()
+        }),
+        "paper": {
+            "rev_from_properties_m": 6.0, "rev_from_failure_patterns_m": 9.0,
+            "young_gpa_6m_120deg": 12.38, "ucs_mpa_6m_120deg": 53.86,
+            "directional_ucs_6m_mpa": [52.1, 53.86], "ratio_6m": 1.03,
+            "directional_ucs_9m_mpa": [50.73, 55.62], "ratio_9m": 1.10,
+        },
         "runs": rows.len(),
         "wall_s": t0.elapsed().as_secs_f64(),
     });
@@ -1212,9 +1290,81 @@ fn cmd_rev(path: &Path, dir: &Path, style: Option<&Style>, quiet: bool) -> Resul
             "{}: scale effect, {} realisation(s) per size",
             base.name, spec.realisations
         ),
+        "specimen size (m)",
         &spec.orientations_deg,
         &panels,
     )?;
+    if !polar.is_empty() {
+        rockdem::plot::polar_png(
+            &dir.join("rev_polar.png"),
+            &format!(
+                "{}: directional UCS (MPa) by specimen rotation θ",
+                base.name
+            ),
+            &polar,
+        )?;
+    }
+    if let Some(res) = &spec.resolution {
+        let panels: Vec<rockdem::plot::RevPanel> = [("E", "GPa"), ("UCS", "MPa"), ("CIS", "MPa")]
+            .into_iter()
+            .map(|(name, unit)| {
+                let get = |r: &RevRow| match name {
+                    "E" => r.young_gpa,
+                    "UCS" => r.ucs_mpa,
+                    _ => r.cis_mpa,
+                };
+                rockdem::plot::RevPanel {
+                    name,
+                    unit,
+                    samples: check_rows
+                        .iter()
+                        .map(|r| {
+                            (
+                                r.particles as f64,
+                                get(r),
+                                orientation_index(r.orientation_deg),
+                            )
+                        })
+                        .collect(),
+                    mean_sd: res
+                        .particles
+                        .iter()
+                        .map(|&n| {
+                            let sel: Vec<&RevRow> = checks
+                                .iter()
+                                .zip(&check_rows)
+                                .filter(|(s, _)| s.particles == n)
+                                .map(|(_, r)| r)
+                                .collect();
+                            let v: Vec<f64> = sel
+                                .iter()
+                                .map(|r| get(r))
+                                .filter(|v| v.is_finite())
+                                .collect();
+                            let x = sel.iter().map(|r| r.particles as f64).sum::<f64>()
+                                / sel.len().max(1) as f64;
+                            let (m, sd) = rockdem::rev::mean_sd(&v);
+                            (x, m, sd)
+                        })
+                        .collect(),
+                    rev_m: None,
+                }
+            })
+            .collect();
+        rockdem::plot::rev_png(
+            &dir.join("resolution.png"),
+            &format!("{}: resolution check at {} m", base.name, res.size_m),
+            "particles per specimen",
+            &spec.orientations_deg,
+            &panels,
+        )?;
+    }
+    for (label, d) in &polar {
+        println!(
+            "directional UCS at {label}: {:.1}–{:.1} MPa, max/min {:.2}, principal θ = {:.0}° (paper at 6 m: 52.1–53.86 MPa, 1.03; at 9 m: 50.73–55.62, 1.10)",
+            d.min_mpa, d.max_mpa, d.ratio, d.principal_deg
+        );
+    }
     let show = |v: Option<f64>| v.map(|s| format!("{s} m")).unwrap_or("not reached".into());
     println!(
         "{} runs in {:.0} s; REV from E {}, from UCS {}, from CIS {}, from failure patterns {} (paper: 6 m from the properties, 9 m from the patterns)\ntable {}, plot {}, report {}",

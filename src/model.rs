@@ -85,19 +85,21 @@ impl Model {
         Geometry::of(p.body[i].pos, p.radius[i], p.body[j].pos, p.radius[j])
     }
 
-    /// Whether contact `k` carries force now (touching, or held by a bond).
+    /// Whether contact `k` carries force now (touching with any gap closed, or held by a bond).
     pub fn is_active(&self, k: usize) -> bool {
-        self.contacts[k].bond.is_some() || self.geometry(k).is_some_and(|g| g.overlap > 0.0)
+        let c = &self.contacts[k];
+        c.bond.is_some() || self.geometry(k).is_some_and(|g| g.overlap > c.gap)
     }
 
     /// Normal force (compression positive) and shear force of contact `k` in the current
     /// configuration, N, from the same law the solver uses.
     pub fn contact_forces(&self, k: usize) -> Option<(Geometry, f64, f64)> {
         let g = self.geometry(k)?;
-        if !(self.contacts[k].bond.is_some() || g.overlap > 0.0) {
+        if !self.is_active(k) {
             return None;
         }
-        Some((g, self.law.kn * g.overlap, self.contacts[k].shear_force))
+        let c = &self.contacts[k];
+        Some((g, self.law.kn * (g.overlap - c.gap), c.shear_force))
     }
 
     /// Number of intact bonds (grain contacts and joints).

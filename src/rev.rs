@@ -27,6 +27,8 @@ pub struct RevScenario {
     pub orientation_deg: f64,
     /// 0-based.
     pub realisation: usize,
+    /// Particles per specimen, about.
+    pub particles: usize,
     /// Folder name: `s01.50m_o030_r1`.
     pub name: String,
     pub scene: Scene,
@@ -44,6 +46,73 @@ pub fn scenarios(base: &Scene) -> Vec<RevScenario> {
     let Some(spec) = &base.rev else {
         return Vec::new();
     };
+    let mut out = Vec::new();
+    for (k, &size) in spec.sizes_m.iter().enumerate() {
+        for r in 0..spec.realisations {
+            for &theta in &spec.orientations_deg {
+                out.push(RevScenario {
+                    size_m: size,
+                    orientation_deg: theta,
+                    realisation: r,
+                    particles: spec.particles,
+                    name: format!("s{size:05.2}m_o{:03.0}_r{}", theta, r + 1),
+                    scene: specimen(base, spec, size, k, r, theta, spec.particles),
+                });
+            }
+        }
+    }
+    out
+}
+
+/// The resolution check's specimens: its size at each particle count, every realisation and
+/// orientation. Where the size is one of the study's, the networks are that size's (same seeds;
+/// the network has its own random stream, so it does not change with the packing).
+pub fn resolution_scenarios(base: &Scene) -> Vec<RevScenario> {
+    let Some(spec) = &base.rev else {
+        return Vec::new();
+    };
+    let Some(check) = &spec.resolution else {
+        return Vec::new();
+    };
+    let size = check.size_m;
+    let k = spec
+        .sizes_m
+        .iter()
+        .position(|&s| s == size)
+        .unwrap_or(spec.sizes_m.len());
+    let mut out = Vec::new();
+    for &n in &check.particles {
+        for r in 0..spec.realisations {
+            for &theta in &spec.orientations_deg {
+                out.push(RevScenario {
+                    size_m: size,
+                    orientation_deg: theta,
+                    realisation: r,
+                    particles: n,
+                    name: format!(
+                        "resolution/s{size:05.2}m_p{n:06}_o{:03.0}_r{}",
+                        theta,
+                        r + 1
+                    ),
+                    scene: specimen(base, spec, size, k, r, theta, n),
+                });
+            }
+        }
+    }
+    out
+}
+
+/// One specimen of the study: the base scene cut to `size` at rotation `theta`, with about
+/// `particles` disks, the network of seed index `k` and realisation `r`.
+fn specimen(
+    base: &Scene,
+    spec: &crate::scene::RevSpec,
+    size: f64,
+    k: usize,
+    r: usize,
+    theta: f64,
+    particles: usize,
+) -> Scene {
     let longest = base
         .dfn
         .as_ref()
@@ -54,46 +123,94 @@ pub fn scenarios(base: &Scene) -> Vec<RevScenario> {
                 .fold(0.0, f64::max)
         })
         .unwrap_or(0.0);
-    let mut out = Vec::new();
-    for (k, &size) in spec.sizes_m.iter().enumerate() {
-        for r in 0..spec.realisations {
-            for &theta in &spec.orientations_deg {
-                let mut scene = base.clone();
-                scene.rev = None;
-                scene.sweep = None;
-                scene.seed = base.seed.wrapping_add(1000 * k as u64 + r as u64);
-                let n = scene.specimen.porosity;
-                scene.specimen.width_m = size;
-                scene.specimen.height_m = size;
-                scene.specimen.r_min_m = (size * size * (1.0 - n)
-                    / (spec.particles as f64 * std::f64::consts::PI * 1.805))
-                    .sqrt();
-                scene.loading.platen_velocity_m_s = spec.platen_velocity_m_s;
-                // The joint stiffness is per unit area of a contact's section (2·min R·t), which
-                // grows with the grains: scaled by Rmin_base / Rmin, a joint contact keeps the
-                // stiffness in N/m it has at the base scene's resolution (as stiff as a grain
-                // contact, the reading of Table 2), instead of stiffening with the grain size.
-                let scale = base.specimen.r_min_m / scene.specimen.r_min_m;
-                scene.joints.normal_stiffness_pa_per_m *= scale;
-                scene.joints.shear_stiffness_pa_per_m *= scale;
-                if let Some(d) = scene.dfn.as_mut() {
-                    let side = size * std::f64::consts::SQRT_2 + 2.0 * longest;
-                    d.domain_m = (side, side);
-                    d.specimen_rotation_deg = theta;
-                    d.import = true;
-                }
-                scene.name = format!("{} {size} m θ={theta}° r{}", base.name, r + 1);
-                out.push(RevScenario {
-                    size_m: size,
-                    orientation_deg: theta,
-                    realisation: r,
-                    name: format!("s{size:05.2}m_o{:03.0}_r{}", theta, r + 1),
-                    scene,
-                });
-            }
-        }
+    let mut scene = base.clone();
+    scene.rev = None;
+    scene.sweep = None;
+    scene.seed = base.seed.wrapping_add(1000 * k as u64 + r as u64);
+    let n = scene.specimen.porosity;
+    scene.specimen.width_m = size;
+    scene.specimen.height_m = size;
+    scene.specimen.r_min_m =
+        (size * size * (1.0 - n) / (particles as f64 * std::f64::consts::PI * 1.805)).sqrt();
+    scene.loading.platen_velocity_m_s = spec.platen_velocity_m_s;
+    // The joint stiffness is per unit area of a contact's section (2·min R·t), which grows with
+    // the grains: scaled by Rmin_base / Rmin, a joint contact keeps the stiffness in N/m it has
+    // at the base scene's resolution (as stiff as a grain contact, the reading of Table 2),
+    // instead of stiffening with the grain size.
+    let scale = base.specimen.r_min_m / scene.specimen.r_min_m;
+    scene.joints.normal_stiffness_pa_per_m *= scale;
+    scene.joints.shear_stiffness_pa_per_m *= scale;
+    if let Some(d) = scene.dfn.as_mut() {
+        let side = size * std::f64::consts::SQRT_2 + 2.0 * longest;
+        d.domain_m = (side, side);
+        d.specimen_rotation_deg = theta;
+        d.import = true;
     }
-    out
+    scene.name = format!(
+        "{} {size} m θ={theta}° r{} ({particles} particles)",
+        base.name,
+        r + 1
+    );
+    scene
+}
+
+/// The uniaxial strength of a rock mass by the generalised Hoek–Brown criterion (Hoek, Carranza-
+/// Torres & Corkum 2002, undisturbed, D = 0): σcm = σci·s^a with s = exp((GSI − 100)/9) and
+/// a = 1/2 + (e^(−GSI/15) − e^(−20/3))/6. An empirical yardstick for a jointed mass, from the
+/// intact strength and the Geological Strength Index.
+pub fn hoek_brown_mass_ucs(intact_ucs: f64, gsi: f64) -> f64 {
+    let s = ((gsi - 100.0) / 9.0).exp();
+    let a = 0.5 + ((-gsi / 15.0).exp() - (-20.0f64 / 3.0).exp()) / 6.0;
+    intact_ucs * s.powf(a)
+}
+
+/// The UCS of one size by orientation (the paper's Fig. 16): mean and sd over realisations per
+/// orientation, the principal direction (the strongest orientation) and the anisotropy ratio.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DirectionalUcs {
+    pub size_m: f64,
+    /// (orientation °, mean MPa, sd MPa, samples).
+    pub by_orientation: Vec<(f64, f64, f64, usize)>,
+    /// Orientation of the largest mean UCS, °.
+    pub principal_deg: f64,
+    pub min_mpa: f64,
+    pub max_mpa: f64,
+    /// max / min of the orientation means.
+    pub ratio: f64,
+}
+
+/// The directional UCS of `size` from the rows, or None when no row has that size.
+pub fn directional_ucs(rows: &[RevRow], size: f64) -> Option<DirectionalUcs> {
+    let mut thetas: Vec<f64> = rows
+        .iter()
+        .filter(|r| r.size_m == size)
+        .map(|r| r.orientation_deg)
+        .collect();
+    thetas.sort_by(f64::total_cmp);
+    thetas.dedup();
+    let by_orientation: Vec<(f64, f64, f64, usize)> = thetas
+        .iter()
+        .map(|&t| {
+            let v: Vec<f64> = rows
+                .iter()
+                .filter(|r| r.size_m == size && r.orientation_deg == t && r.ucs_mpa.is_finite())
+                .map(|r| r.ucs_mpa)
+                .collect();
+            let (m, sd) = mean_sd(&v);
+            (t, m, sd, v.len())
+        })
+        .filter(|b| b.3 > 0)
+        .collect();
+    let max = by_orientation.iter().max_by(|a, b| a.1.total_cmp(&b.1))?;
+    let min = by_orientation.iter().min_by(|a, b| a.1.total_cmp(&b.1))?;
+    Some(DirectionalUcs {
+        size_m: size,
+        principal_deg: max.0,
+        min_mpa: min.1,
+        max_mpa: max.1,
+        ratio: max.1 / min.1,
+        by_orientation,
+    })
 }
 
 /// One finished specimen, as rev.csv has it.
@@ -338,6 +455,79 @@ mod tests {
             "orientations of a size share a network"
         );
         assert_ne!(runs[0].scene.seed, runs[2].scene.seed, "sizes do not");
+    }
+
+    /// Against values worked by hand: GSI 100 is the intact rock (s = 1); GSI 50: s = e^(−50/9)
+    /// = 0.0038659, a = 0.505734, s^a = 0.060227.
+    #[test]
+    fn hoek_brown_mass_strength() {
+        assert!((hoek_brown_mass_ucs(132.3, 100.0) - 132.3).abs() < 1e-9);
+        let v = hoek_brown_mass_ucs(132.3, 50.0) / 132.3;
+        assert!((v - 0.060227).abs() < 1e-6, "{v}");
+        assert!(hoek_brown_mass_ucs(1.0, 60.0) > hoek_brown_mass_ucs(1.0, 50.0));
+    }
+
+    fn row(size: f64, theta: f64, r: usize, ucs: f64) -> RevRow {
+        RevRow {
+            size_m: size,
+            orientation_deg: theta,
+            realisation: r,
+            particles: 100,
+            young_gpa: 1.0,
+            ucs_mpa: ucs,
+            cis_mpa: ucs / 2.0,
+            cracks_tensile: 0,
+            cracks_shear: 0,
+            cracks_joint_tensile: 0,
+            cracks_joint_shear: 0,
+        }
+    }
+
+    #[test]
+    fn directional_ucs_finds_the_strongest_rotation_and_the_ratio() {
+        let mut rows = Vec::new();
+        for (theta, ucs) in [(0.0, 10.0), (60.0, 40.0), (120.0, 20.0)] {
+            rows.push(row(6.0, theta, 1, ucs - 1.0));
+            rows.push(row(6.0, theta, 2, ucs + 1.0));
+            rows.push(row(9.0, theta, 1, 99.0));
+        }
+        let d = directional_ucs(&rows, 6.0).unwrap();
+        assert_eq!(d.by_orientation.len(), 3);
+        assert_eq!(d.principal_deg, 60.0);
+        assert!((d.max_mpa - 40.0).abs() < 1e-12 && (d.min_mpa - 10.0).abs() < 1e-12);
+        assert!((d.ratio - 4.0).abs() < 1e-12);
+        // Sample sd of 39 and 41.
+        assert!((d.by_orientation[1].2 - 2f64.sqrt()).abs() < 1e-12);
+        assert!(directional_ucs(&rows, 3.0).is_none());
+    }
+
+    /// The resolution check cuts the same size at each particle count, with the study's seed
+    /// for that size, so the networks are the study's.
+    #[test]
+    fn resolution_check_reuses_the_study_networks() {
+        let text = std::fs::read_to_string(
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/scenes/tiny_rev.ron"),
+        )
+        .unwrap();
+        let mut base = Scene::from_ron_str(&text, "tiny_rev.ron").unwrap();
+        base.rev.as_mut().unwrap().resolution = None;
+        assert!(resolution_scenarios(&base).is_empty());
+        let size = base.rev.as_ref().unwrap().sizes_m[1];
+        base.rev.as_mut().unwrap().resolution = Some(crate::scene::ResolutionCheck {
+            size_m: size,
+            particles: vec![100, 400],
+        });
+        let study = scenarios(&base);
+        let check = resolution_scenarios(&base);
+        assert_eq!(check.len(), 2 * study.len() / 3);
+        let same_size: Vec<&RevScenario> = study.iter().filter(|s| s.size_m == size).collect();
+        for c in &check {
+            assert!(c.name.starts_with("resolution/"));
+            assert_eq!(c.scene.seed, same_size[0].scene.seed);
+            let ratio = c.scene.specimen.r_min_m / same_size[0].scene.specimen.r_min_m;
+            let expect = (250.0 / c.particles as f64).sqrt();
+            assert!((ratio / expect - 1.0).abs() < 1e-12);
+        }
     }
 
     fn pattern(angle: f64, n: usize) -> FailurePattern {

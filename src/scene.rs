@@ -72,6 +72,70 @@ pub struct Scene {
     /// The scale-effect study of `rockdem rev` (needs `dfn`). Default None.
     #[serde(default)]
     pub rev: Option<RevSpec>,
+    /// Effects the base model leaves out, each off unless given (`rockdem gap` switches them on
+    /// one at a time). Default: all off.
+    #[serde(default)]
+    pub effects: Effects,
+}
+
+/// Effects beyond the base contact-bond model, each a switch with at most two parameters (the
+/// effect library of `rockdem gap`; platen friction, loading rate and resolution are the
+/// existing `material.platen_friction`, `loading.platen_velocity_m_s` and `specimen.r_min_m`).
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct Effects {
+    /// Pre-existing microcracks (open grain boundaries): a fraction of the grain contacts is
+    /// left unbonded at genesis and given a gap that must close before it carries load — the
+    /// crack-closure toe of a lab curve. Default None.
+    pub microcracks: Option<Microcracks>,
+    /// Bond strengths drawn from a Weibull distribution of this modulus m (the scene's means
+    /// kept; the standard deviations ignored) instead of the truncated normal: m ≈ 3 is a very
+    /// heterogeneous rock, m > 10 a nearly uniform one. Default None.
+    pub weibull_modulus: Option<f64>,
+    /// Grain clusters (clumps): the disks are grouped into clusters of about this radius, and
+    /// the bonds inside a cluster are made stronger — rigid, interlocked grains made of several
+    /// disks, Potyondy & Cundall's (2004) remedy for a too-high tensile strength. Default None.
+    pub clusters: Option<Clusters>,
+}
+
+/// Pre-existing microcracks.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Microcracks {
+    /// Fraction of the grain contacts that are cracks, in [0, 1). Default 0.2.
+    pub fraction: f64,
+    /// Each crack's gap as a strain of the pair's centre distance: the gap is
+    /// closure_strain·(R1 + R2). Default 1e-3 (the toe of a granite curve spans ~0.1 % strain).
+    pub closure_strain: f64,
+}
+
+impl Default for Microcracks {
+    fn default() -> Self {
+        Self {
+            fraction: 0.2,
+            closure_strain: 1e-3,
+        }
+    }
+}
+
+/// Grain clusters.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Clusters {
+    /// Cluster radius as a multiple of Rmin; a disk joins the cluster of the nearest free
+    /// cluster seed within it. Default 3.
+    pub radius_over_r_min: f64,
+    /// The intra-cluster bond strengths are the drawn ones times this. Default 5.
+    pub strength_factor: f64,
+}
+
+impl Default for Clusters {
+    fn default() -> Self {
+        Self {
+            radius_over_r_min: 3.0,
+            strength_factor: 5.0,
+        }
+    }
 }
 
 /// The scale-effect / REV study (seed paper Section 3.3): square specimens of each size cut from
@@ -98,6 +162,23 @@ pub struct RevSpec {
     pub parallel: usize,
     /// The REV criteria.
     pub criteria: crate::rev::RevCriteria,
+    /// A resolution check run beside the study: one size tested at several particle counts
+    /// (same networks, orientations and realisations), to see how E, UCS and CIS move with the
+    /// grain size. Default None.
+    pub resolution: Option<ResolutionCheck>,
+    /// The intact rock's UCS, MPa, for the Hoek–Brown yardstick in rev.json (the mass strength
+    /// the empirical criterion gives at GSI 40–80). Default None (no yardstick).
+    pub intact_ucs_mpa: Option<f64>,
+}
+
+/// One size of the REV study at several resolutions.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ResolutionCheck {
+    /// Specimen size, m.
+    pub size_m: f64,
+    /// Particles per specimen, about, one test series per entry.
+    pub particles: Vec<usize>,
 }
 
 impl Default for RevSpec {
@@ -112,6 +193,8 @@ impl Default for RevSpec {
             platen_velocity_m_s: 0.1,
             parallel: 1,
             criteria: crate::rev::RevCriteria::default(),
+            resolution: None,
+            intact_ucs_mpa: None,
         }
     }
 }
@@ -608,6 +691,7 @@ impl Scene {
         }
         self.validate_joints(file)?;
         self.validate_dfn(file)?;
+        self.validate_effects(file)?;
         if let Some(r) = &self.rev {
             if self.dfn.is_none() {
                 return bad(
@@ -658,6 +742,28 @@ impl Scene {
                 "rev.criteria.similarity_threshold",
                 r.criteria.similarity_threshold,
             )?;
+            if let Some(v) = r.intact_ucs_mpa {
+                positive("rev.intact_ucs_mpa", v)?;
+            }
+            if let Some(res) = &r.resolution {
+                positive("rev.resolution.size_m", res.size_m)?;
+                if res.particles.is_empty() {
+                    return bad(
+                        "rev.resolution.particles",
+                        "[]".into(),
+                        "needs at least one particle count",
+                    );
+                }
+                for (k, &n) in res.particles.iter().enumerate() {
+                    if n < 50 {
+                        return bad(
+                            &format!("rev.resolution.particles[{k}]"),
+                            format!("{n}"),
+                            "must be at least 50",
+                        );
+                    }
+                }
+            }
         }
         if let Some(sw) = &self.sweep {
             if sw.values.is_empty() {
@@ -677,6 +783,35 @@ impl Scene {
                     "must be a non-zero number",
                 );
             }
+        }
+        Ok(())
+    }
+
+    fn validate_effects(&self, file: &str) -> Result<(), SceneError> {
+        let (positive, _, bad) = checks(file);
+        let e = &self.effects;
+        if let Some(m) = &e.microcracks {
+            if !(0.0..1.0).contains(&m.fraction) {
+                return bad(
+                    "effects.microcracks.fraction",
+                    format!("{}", m.fraction),
+                    "must be in [0, 1)",
+                );
+            }
+            positive("effects.microcracks.closure_strain", m.closure_strain)?;
+        }
+        if let Some(m) = e.weibull_modulus {
+            if !(m.is_finite() && m >= 1.0) {
+                return bad(
+                    "effects.weibull_modulus",
+                    format!("{m}"),
+                    "must be at least 1 (below it the mean strength is dominated by rare strong bonds)",
+                );
+            }
+        }
+        if let Some(c) = &e.clusters {
+            positive("effects.clusters.radius_over_r_min", c.radius_over_r_min)?;
+            positive("effects.clusters.strength_factor", c.strength_factor)?;
         }
         Ok(())
     }

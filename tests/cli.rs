@@ -361,15 +361,33 @@ fn a_tiny_rev_study_is_complete_and_resumes() {
             .len(),
         3
     );
+    // No 6 m size: the polar plot shows the largest, 0.8 m.
+    let polar = &report["directional_ucs"].as_array().unwrap();
+    assert_eq!(polar.len(), 1);
+    assert_eq!(polar[0]["ucs"]["size_m"], 0.8);
+    assert_eq!(
+        polar[0]["ucs"]["by_orientation"].as_array().unwrap().len(),
+        2
+    );
+    let resolution = std::fs::read_to_string(out.join("resolution.csv")).unwrap();
+    assert_eq!(resolution.lines().count(), 1 + 2 * 2, "{resolution}");
+    assert_eq!(report["resolution"].as_array().unwrap().len(), 2);
+    assert_eq!(
+        report["hoek_brown_mass_ucs_mpa"].as_array().unwrap().len(),
+        5
+    );
     for f in [
         "rev.png",
+        "rev_polar.png",
+        "resolution.png",
         "failure_sheet_0.4m.png",
         "s00.60m_o090_r1/failure.png",
+        "resolution/s00.60m_p000150_o090_r1/summary.json",
     ] {
         assert!(out.join(f).exists(), "{f}");
     }
     let again = run();
     let stderr = String::from_utf8_lossy(&again.stderr);
     assert!(again.status.success(), "{stderr}");
-    assert!(stderr.contains("6 already complete"), "{stderr}");
+    assert!(stderr.contains("10 already complete"), "{stderr}");
 }
