@@ -201,8 +201,85 @@ enum Command {
         #[arg(long)]
         max_fps: Option<f64>,
     },
+    /// Diagnose the sim-to-real gap: calibrate the scene on the lab record's UCS and E, run the
+    /// laboratory programme the record has (UCS test; Brazilian test if it has a tensile
+    /// strength; a confined test at its σ3/UCS) over several seeds, measure every held-out
+    /// observable against the lab by loading stage and region, then add each effect of the
+    /// library (microcracks, Weibull bonds, grain clusters, platen friction, loading rate,
+    /// resolution) at three strengths, re-calibrate, and rank them by how far they shrink the
+    /// gap. Writes DIR/gap.md (verdict first), gap.json, residuals.png, ranking.png, curves.png;
+    /// every run is cached in DIR/runs, so a killed diagnosis resumes.
+    ///
+    /// `rockdem gap selftest --out DIR` proves it on synthetic records made with a withheld
+    /// effect (or none, or a change outside the library).
+    #[command(args_conflicts_with_subcommands = true)]
+    Gap {
+        #[command(subcommand)]
+        action: Option<GapAction>,
+        /// The lab record (RON; see assets/lab/heishan.ron for every field).
+        #[arg(long, required = false)]
+        lab: Option<PathBuf>,
+        /// The base scene (its test is replaced by the programme's).
+        #[arg(long)]
+        scene: Option<PathBuf>,
+        #[arg(long)]
+        out: Option<PathBuf>,
+        #[command(flatten)]
+        options: GapArgs,
+    },
     /// Parse and validate a scene without running it.
     Check { scene: PathBuf },
+}
+
+#[derive(Subcommand)]
+enum GapAction {
+    /// Blind test of the diagnosis: synthetic lab records from the model with one effect
+    /// switched on at a random strength (or none, or a change the library does not hold: lower
+    /// grain friction, another bond shear/normal ratio), a fresh seed and measurement noise,
+    /// each diagnosed from its record alone. Thresholds are tuned on a separate set of cases.
+    /// Writes DIR/selftest.md (confusion matrix, top-1 accuracy, false positives, held-out
+    /// shrink), selftest.json and DIR/cases/NNN/ (each record and its hidden truth).
+    Selftest {
+        #[arg(long)]
+        out: PathBuf,
+        /// The reduced self-test (CI): ~450 particles, 2 seeds, 1 tuning + 2 scoring cases per
+        /// class. The full one: 1100 particles, 3 seeds, 2 + 3 per class (27 scoring cases).
+        #[arg(long)]
+        quick: bool,
+        /// Base scene (default: the built-in Heishan granite of Table 1).
+        #[arg(long)]
+        scene: Option<PathBuf>,
+        #[command(flatten)]
+        options: GapArgs,
+    },
+}
+
+/// Settings of the gap diagnosis (defaults: `gap::study::GapOptions`).
+#[derive(clap::Args, Clone, Debug)]
+struct GapArgs {
+    /// Seeds per configuration: the model's own spread (default 3).
+    #[arg(long)]
+    seeds: Option<usize>,
+    /// Particles per UCS specimen, about (default 1100; the diagnosis runs ~200 programmes).
+    #[arg(long)]
+    particles: Option<usize>,
+    /// Programmes run at the same time (default 2).
+    #[arg(long)]
+    parallel: Option<usize>,
+}
+
+impl GapArgs {
+    fn options(&self, quick: bool) -> rockdem::gap::study::GapOptions {
+        let mut o = rockdem::gap::study::GapOptions::default();
+        if quick {
+            o.seeds = 2;
+            o.particles = Some(450);
+        }
+        o.seeds = self.seeds.unwrap_or(o.seeds).max(2);
+        o.particles = self.particles.or(o.particles);
+        o.parallel = self.parallel.unwrap_or(o.parallel).max(1);
+        o
+    }
 }
 
 /// How pictures are drawn (run, render).
@@ -320,6 +397,10 @@ enum InputError {
     NoDfn(String),
     #[error("{0}: the scene has no `rev` study to run")]
     NoRev(String),
+    #[error("{0}")]
+    Lab(String),
+    #[error("gap needs --lab LAB.ron --scene SCENE.ron --out DIR (or: gap selftest --out DIR)")]
+    GapArgs,
 }
 
 /// The results are written but a picture is not (no adapter, or drawing failed): exit status 3.
@@ -427,6 +508,32 @@ fn main() {
                 }),
             }
         }
+        Command::Gap {
+            action,
+            lab,
+            scene,
+            out,
+            options,
+        } => match action {
+            Some(GapAction::Selftest {
+                out,
+                quick,
+                scene,
+                options,
+            }) => cmd_gap_selftest(
+                scene.as_deref(),
+                out,
+                &options.options(*quick),
+                *quick,
+                cli.quiet,
+            ),
+            None => match (lab, scene, out) {
+                (Some(lab), Some(scene), Some(out)) => {
+                    cmd_gap(lab, scene, out, &options.options(false), cli.quiet)
+                }
+                _ => Err(InputError::GapArgs.into()),
+            },
+        },
         Command::Check { scene } => load_scene(scene).map(|s| {
             println!("{}: valid scene `{}`", scene.display(), s.name);
         }),
@@ -1782,6 +1889,100 @@ fn cmd_bench(particles: usize, steps: u64, joint_spacing: Option<f64>) -> Result
         per(joint_s, joints),
         per(plain_s, plain_active),
         per(joint_s, joint_active),
+    );
+    Ok(())
+}
+
+/// A progress bar over `total` runs (hidden with --quiet), and the callback that advances it.
+fn runs_bar(quiet: bool, total: usize, what: &str) -> ProgressBar {
+    let bar = if quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(total as u64)
+    };
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{bar:40} {pos}/{len} programmes [{elapsed_precise}, eta {eta}] {msg}",
+        )
+        .expect("valid template"),
+    );
+    bar.set_message(what.to_string());
+    bar
+}
+
+fn cmd_gap(
+    lab: &Path,
+    scene: &Path,
+    dir: &Path,
+    options: &rockdem::gap::study::GapOptions,
+    quiet: bool,
+) -> Result<()> {
+    use rockdem::gap::study::{run_gap, LabData};
+    let data = LabData::read(lab).map_err(|e| InputError::Lab(format!("{e:#}")))?;
+    let base = load_scene(scene)?;
+    let per_config = options.seeds;
+    // Calibration (≤ 5 iterations), the library (base + 18 effect points + 2 knob runs) and
+    // the winner's two re-runs, in programmes.
+    let total = per_config * (5 + 1 + 18 + 2) + 2;
+    let bar = runs_bar(quiet, total, "gap diagnosis");
+    let progress = |name: &str| {
+        bar.inc(1);
+        bar.set_message(name.to_string());
+    };
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let report = run_gap(&data, lab, &base, dir, options, &progress)?;
+    bar.finish_and_clear();
+    rockdem::gap::report::write_gap(dir, &report)?;
+    println!(
+        "verdict: {} (confidence {:.2}); held-out χ² {:.1}{}\nreport {}",
+        report.diagnosis.verdict.label(),
+        report.diagnosis.confidence,
+        report.chi2_before,
+        report
+            .chi2_after_rerun
+            .map(|c| format!(" → {c:.1} with the effect (re-run, re-calibrated)"))
+            .unwrap_or_default(),
+        dir.join("gap.md").display()
+    );
+    Ok(())
+}
+
+fn cmd_gap_selftest(
+    scene: Option<&Path>,
+    dir: &Path,
+    options: &rockdem::gap::study::GapOptions,
+    quick: bool,
+    quiet: bool,
+) -> Result<()> {
+    let base = match scene {
+        Some(p) => load_scene(p)?,
+        None => Scene::from_ron_str("Scene(version: 1, name: \"heishan (Table 1)\")", "built-in")
+            .expect("the built-in scene is valid"),
+    };
+    let per_class = if quick { (1, 2) } else { (2, 3) };
+    let classes = rockdem::gap::study::CaseKind::all().len();
+    let total = options.seeds * 19
+        + 2
+        + classes * (per_class.0 + per_class.1) * rockdem::gap::study::CASE_SPECIMENS;
+    let bar = runs_bar(quiet, total, "gap self-test");
+    let progress = |name: &str| {
+        bar.inc(1);
+        bar.set_message(name.to_string());
+    };
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let report = rockdem::gap::study::run_selftest(&base, dir, options, per_class, &progress)?;
+    bar.finish_and_clear();
+    rockdem::gap::report::write_selftest(dir, &report)?;
+    println!(
+        "top-1 accuracy {:.0} % over {} scoring cases; no-effect correct {:.0} %, false positives {:.0} %, foreign → unexplained {:.0} %; held-out χ² {:.1} → {:.1}\nreport {}",
+        100.0 * report.top1_accuracy,
+        report.scoring_cases,
+        100.0 * report.no_effect_correct,
+        100.0 * report.false_positive_rate,
+        100.0 * report.foreign_unexplained,
+        report.shrink_before,
+        report.shrink_after,
+        dir.join("selftest.md").display()
     );
     Ok(())
 }

@@ -1,0 +1,896 @@
+//! The sim-to-real gap: where a calibrated simulation departs from laboratory data, which
+//! effect the model leaves out explains it, and how far the gap shrinks once that effect is in.
+//!
+//! **Observables.** A laboratory programme (UCS test, Brazilian test, one confined test) is
+//! reduced to the observables of `OBSERVABLES`, each tied to the loading stage (or the region)
+//! it speaks for. Apart from the two the model is calibrated on (UCS and E), every one is a
+//! ratio — CI/UCS, σt/UCS, the confinement gain (σ1 − UCS)/σ3 at the lab's σ3/UCS, the
+//! stress–strain curve in normalised strain ε·E/UCS, crack fractions. The reason: a bonded-disk
+//! model's two calibration knobs (all stiffnesses × a, all bond strengths × b) leave those ratios
+//! unchanged — at a fixed packing, scaling the stiffnesses scales every strain at a given stress
+//! and nothing else, and scaling the strengths scales every stress at which something breaks.
+//! So (i) a gap in a ratio cannot be re-calibrated away (it is structural; the report checks
+//! this with two runs at perturbed knobs), and (ii) re-calibrating a model with an effect added
+//! needs no new runs: its ratios are what they are, and its UCS and E are put on the lab's by
+//! the knobs. Both are checked: `sensitivity` in the report, and the winner is re-run
+//! re-calibrated to show its gap after.
+//!
+//! **Noise.** Each observable's residual is z = (sim − lab)/√(σ_lab² + σ_sim²·(1 + 1/n)): the
+//! lab's uncertainty (given, or the documented default), and the model's own seed-to-seed spread
+//! σ_sim over n seeds (a lab specimen is one realisation of the rock, as one seed is of the
+//! model; the mean of n seeds adds σ_sim²/n). A residual is beyond noise when |z| exceeds
+//! `Thresholds::z_significant`.
+//!
+//! **Attribution.** Each effect of the library has been run at three strengths; the observables
+//! are interpolated piecewise-linearly in the effect's strength (between the base and the grid),
+//! and the strength that minimises χ² = Σ z² over the held-out observables is taken. Candidates
+//! are ranked by χ² + 2·(parameters fitted) (Akaike's penalty: one per effect, none for the base);
+//! the winner must beat the base by `Thresholds::min_improvement` and leave no residual beyond
+//! noise, else the gap is "unexplained". Confidence is the winner's Akaike weight
+//! exp(−score/2)/Σ exp(−score/2) among all candidates.
+
+pub mod report;
+pub mod study;
+
+use crate::lab::{sd_of, LabRecord, MapCrack};
+use crate::scene::Scene;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// Observable name → value.
+pub type Observables = BTreeMap<String, f64>;
+
+/// An observable: its name, the loading stage or region it speaks for, and what it is.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Observable {
+    pub name: &'static str,
+    pub stage: &'static str,
+    pub what: &'static str,
+}
+
+/// Every observable the diagnosis knows, in report order.
+pub const OBSERVABLES: &[Observable] = &[
+    Observable {
+        name: "ucs_mpa",
+        stage: "peak",
+        what: "uniaxial compressive strength, MPa",
+    },
+    Observable {
+        name: "young_gpa",
+        stage: "linear elastic",
+        what: "Young's modulus (tangent at 50 % UCS), GPa",
+    },
+    Observable {
+        name: "poisson",
+        stage: "linear elastic",
+        what: "Poisson's ratio at 40–60 % UCS",
+    },
+    Observable {
+        name: "curve_closure",
+        stage: "crack closure",
+        what: "extra normalised strain ε·E/UCS from 2 % to 30 % of UCS (the toe)",
+    },
+    Observable {
+        name: "curve_linear",
+        stage: "linear elastic",
+        what: "extra normalised strain from 30 % to 50 % of UCS",
+    },
+    Observable {
+        name: "curve_stable",
+        stage: "stable crack growth",
+        what: "extra normalised strain from 50 % to 80 % of UCS",
+    },
+    Observable {
+        name: "curve_unstable",
+        stage: "unstable crack growth",
+        what: "extra normalised strain from 80 % of UCS to the peak",
+    },
+    Observable {
+        name: "curve_post_peak",
+        stage: "post-peak",
+        what: "normalised strain from the peak to 70 % of it after the peak",
+    },
+    Observable {
+        name: "ci_ratio",
+        stage: "stable crack growth",
+        what: "crack-initiation stress / UCS",
+    },
+    Observable {
+        name: "cd_ratio",
+        stage: "unstable crack growth",
+        what: "crack-damage stress / UCS",
+    },
+    Observable {
+        name: "ae_peak_ratio",
+        stage: "unstable crack growth",
+        what: "stress at the pre-peak AE-rate maximum / UCS",
+    },
+    Observable {
+        name: "tensile_ratio",
+        stage: "tensile (Brazilian test)",
+        what: "Brazilian tensile strength / UCS",
+    },
+    Observable {
+        name: "confinement_gain",
+        stage: "peak under confinement",
+        what: "(σ1 − UCS)/σ3 at the lab's σ3/UCS (tan²(45° + φ/2) for Mohr–Coulomb)",
+    },
+    Observable {
+        name: "cracks_near_platens",
+        stage: "region: platen zones",
+        what: "fraction of the cracks within 20 % of the height from a platen",
+    },
+    Observable {
+        name: "tensile_crack_fraction",
+        stage: "failure pattern",
+        what: "fraction of the cracks that are tensile",
+    },
+];
+
+/// The observable called `name`.
+pub fn observable(name: &str) -> Option<&'static Observable> {
+    OBSERVABLES.iter().find(|o| o.name == name)
+}
+
+/// Stage bounds of the stress–strain curve as fractions of the peak: closure, linear elastic,
+/// stable and unstable crack growth (typical of granite: crack closure below ~30 %, crack
+/// initiation ~30–50 %, crack damage ~70–80 %; Martin & Chandler 1994).
+pub const CURVE_STAGES: [(f64, f64); 4] = [(0.02, 0.3), (0.3, 0.5), (0.5, 0.8), (0.8, 1.0)];
+
+/// The curve observables of (axial strain, stress) points: the normalised strain e = ε·E/UCS
+/// (E the tangent at 40–60 % of the peak) gained in each stage beyond what the line of slope E
+/// would give, and the normalised strain from the peak to 70 % of it after the peak. A curve
+/// straight to the peak gives 0 in every pre-peak stage. None if the curve has no usable peak.
+pub fn curve_stages(points: &[(f64, f64)]) -> Option<[f64; 5]> {
+    let (peak_idx, peak) = points
+        .iter()
+        .enumerate()
+        .max_by(|a, b| a.1 .1.total_cmp(&b.1 .1))
+        .map(|(k, p)| (k, p.1))?;
+    if peak <= 0.0 || peak_idx < 5 {
+        return None;
+    }
+    let pre = &points[..=peak_idx];
+    let window: Vec<(f64, f64)> = pre
+        .iter()
+        .copied()
+        .filter(|p| p.1 >= 0.4 * peak && p.1 <= 0.6 * peak)
+        .collect();
+    if window.len() < 2 {
+        return None;
+    }
+    let young = slope(&window);
+    if !(young.is_finite() && young > 0.0) {
+        return None;
+    }
+    let e = |strain: f64| strain * young / peak;
+    // Normalised strain where the pre-peak curve first reaches s·peak (interpolated).
+    let strain_at = |s: f64| -> f64 {
+        let target = s * peak;
+        for w in pre.windows(2) {
+            if w[1].1 >= target {
+                let (a, b) = (w[0], w[1]);
+                let f = if b.1 > a.1 {
+                    ((target - a.1) / (b.1 - a.1)).clamp(0.0, 1.0)
+                } else {
+                    1.0
+                };
+                return e(a.0 + f * (b.0 - a.0));
+            }
+        }
+        e(pre[pre.len() - 1].0)
+    };
+    let mut out = [0.0; 5];
+    for (k, &(lo, hi)) in CURVE_STAGES.iter().enumerate() {
+        out[k] = (strain_at(hi) - strain_at(lo)) - (hi - lo);
+    }
+    let after = points[peak_idx..]
+        .iter()
+        .find(|p| p.1 <= 0.7 * peak)
+        .or(points.last())?;
+    out[4] = e(after.0) - e(points[peak_idx].0);
+    Some(out)
+}
+
+pub(crate) fn slope(points: &[(f64, f64)]) -> f64 {
+    let n = points.len() as f64;
+    let mx = points.iter().map(|p| p.0).sum::<f64>() / n;
+    let my = points.iter().map(|p| p.1).sum::<f64>() / n;
+    let sxy: f64 = points.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    let sxx: f64 = points.iter().map(|p| (p.0 - mx) * (p.0 - mx)).sum();
+    sxy / sxx
+}
+
+/// The crack-pattern observables of a crack map (positions as fractions of the specimen box).
+pub fn crack_observables(cracks: &[MapCrack], out: &mut Observables) {
+    if cracks.is_empty() {
+        return;
+    }
+    let n = cracks.len() as f64;
+    let near = cracks.iter().filter(|c| c.y < 0.2 || c.y > 0.8).count() as f64;
+    let tensile = cracks.iter().filter(|c| c.tensile).count() as f64;
+    out.insert("cracks_near_platens".into(), near / n);
+    out.insert("tensile_crack_fraction".into(), tensile / n);
+}
+
+/// Writes the curve observables of `points` into `out`.
+pub fn curve_observables(points: &[(f64, f64)], out: &mut Observables) {
+    if let Some(st) = curve_stages(points) {
+        for (name, v) in [
+            "curve_closure",
+            "curve_linear",
+            "curve_stable",
+            "curve_unstable",
+            "curve_post_peak",
+        ]
+        .iter()
+        .zip(st)
+        {
+            out.insert(name.to_string(), v);
+        }
+    }
+}
+
+/// A lab record as observables: values, standard deviations (per specimen) and the number of
+/// specimens each value averages (the record's `specimens` for scalars and the crack map, which
+/// holds every specimen's cracks; 1 for the curve, which is one specimen's). The curve and crack
+/// map are parsed by the caller.
+pub fn lab_observables(
+    record: &LabRecord,
+    curve: Option<&[(f64, f64)]>,
+    cracks: Option<&[MapCrack]>,
+) -> LabObservables {
+    let mut v = Observables::new();
+    let mut sd = Observables::new();
+    let mut specimens = Observables::new();
+    let m = record.specimens.max(1) as f64;
+    let mut put = |name: &str, value: f64, s: f64| {
+        v.insert(name.to_string(), value);
+        sd.insert(name.to_string(), s);
+        specimens.insert(name.to_string(), m);
+    };
+    let rel = |m: &crate::lab::Measured, name: &str| sd_of(m, name) / m.value;
+    if let Some(u) = &record.ucs_mpa {
+        put("ucs_mpa", u.value, sd_of(u, "ucs_mpa"));
+    }
+    if let Some(e) = &record.young_gpa {
+        put("young_gpa", e.value, sd_of(e, "young_gpa"));
+    }
+    if let Some(p) = &record.poisson {
+        put("poisson", p.value, sd_of(p, "poisson"));
+    }
+    if let Some(u) = &record.ucs_mpa {
+        let ru = rel(u, "ucs_mpa");
+        for (name, m, key) in [
+            ("ci_ratio", &record.ci_mpa, "ci_mpa"),
+            ("cd_ratio", &record.cd_mpa, "cd_mpa"),
+            (
+                "ae_peak_ratio",
+                &record.ae_peak_stress_mpa,
+                "ae_peak_stress_mpa",
+            ),
+            ("tensile_ratio", &record.tensile_mpa, "tensile_mpa"),
+        ] {
+            if let Some(m) = m {
+                let r = m.value / u.value;
+                put(name, r, r * (rel(m, key).powi(2) + ru * ru).sqrt());
+            }
+        }
+        if let Some(c) = record.confined.first() {
+            let s1 = sd_of(&c.peak_mpa, "confined_peak_mpa");
+            let su = sd_of(u, "ucs_mpa");
+            put(
+                "confinement_gain",
+                (c.peak_mpa.value - u.value) / c.sigma3_mpa,
+                (s1 * s1 + su * su).sqrt() / c.sigma3_mpa,
+            );
+        }
+    }
+    let mut extra = Observables::new();
+    if let Some(c) = curve {
+        curve_observables(c, &mut extra);
+    }
+    if let Some(m) = cracks {
+        crack_observables(m, &mut extra);
+    }
+    for (name, value) in &extra {
+        // Curve stages and crack fractions: absolute defaults (normalised strain, fractions).
+        let s = crate::lab::default_sd(name).0;
+        let s = if name.starts_with("cracks") || name.ends_with("fraction") {
+            0.05
+        } else {
+            s
+        };
+        put(name, *value, s);
+    }
+    for name in extra.keys().filter(|n| n.starts_with("curve")) {
+        specimens.insert(name.clone(), 1.0);
+    }
+    LabObservables {
+        value: v,
+        sd,
+        specimens,
+    }
+}
+
+/// A lab record's observables (see `lab_observables`).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct LabObservables {
+    pub value: Observables,
+    pub sd: Observables,
+    pub specimens: Observables,
+}
+
+/// The confinement σ3/UCS of the lab's first confined test, if any.
+pub fn confinement_ratio(record: &LabRecord) -> Option<f64> {
+    let u = record.ucs_mpa?.value;
+    record.confined.first().map(|c| c.sigma3_mpa / u)
+}
+
+/// Mean and sample standard deviation of each observable over seeds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Sample {
+    pub mean: Observables,
+    pub sd: Observables,
+    pub n: usize,
+}
+
+impl Sample {
+    pub fn of(seeds: &[Observables]) -> Sample {
+        let mut mean = Observables::new();
+        let mut sd = Observables::new();
+        let mut names: Vec<&String> = seeds.iter().flat_map(|s| s.keys()).collect();
+        names.sort();
+        names.dedup();
+        for name in names {
+            let v: Vec<f64> = seeds
+                .iter()
+                .filter_map(|s| s.get(name).copied())
+                .filter(|v| v.is_finite())
+                .collect();
+            if v.is_empty() {
+                continue;
+            }
+            let (m, s) = crate::dfn::mean_sd(&v);
+            mean.insert(name.clone(), m);
+            sd.insert(name.clone(), if s.is_finite() { s } else { 0.0 });
+        }
+        Sample {
+            mean,
+            sd,
+            n: seeds.len(),
+        }
+    }
+}
+
+/// One effect the base model leaves out: a scene switch with one strength parameter.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, PartialOrd, Ord)]
+pub enum Effect {
+    /// Pre-existing open microcracks (`effects.microcracks`): the crack-closure toe.
+    Microcracks,
+    /// Weibull bond strengths (`effects.weibull_modulus`): heterogeneity with a weak tail.
+    WeibullBonds,
+    /// Grain clusters (`effects.clusters`): interlocked multi-disk grains.
+    GrainClusters,
+    /// Friction between specimen and platens (`material.platen_friction`): end restraint.
+    PlatenFriction,
+    /// A faster loading (`loading.platen_velocity_m_s` × factor): rate effects.
+    LoadingRate,
+    /// Coarser or finer grains (`specimen.r_min_m` × factor): resolution.
+    Resolution,
+}
+
+impl Effect {
+    pub const ALL: [Effect; 6] = [
+        Effect::Microcracks,
+        Effect::WeibullBonds,
+        Effect::GrainClusters,
+        Effect::PlatenFriction,
+        Effect::LoadingRate,
+        Effect::Resolution,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Effect::Microcracks => "microcracks",
+            Effect::WeibullBonds => "weibull_bonds",
+            Effect::GrainClusters => "grain_clusters",
+            Effect::PlatenFriction => "platen_friction",
+            Effect::LoadingRate => "loading_rate",
+            Effect::Resolution => "resolution",
+        }
+    }
+
+    /// The parameter the diagnosis fits, with its unit.
+    pub fn parameter(self) -> &'static str {
+        match self {
+            Effect::Microcracks => "fraction of grain contacts cracked (gap 0.1 % of the pair)",
+            Effect::WeibullBonds => "Weibull modulus m",
+            Effect::GrainClusters => "cluster radius / Rmin (bonds inside ×5)",
+            Effect::PlatenFriction => "platen friction coefficient",
+            Effect::LoadingRate => "platen speed factor",
+            Effect::Resolution => "Rmin factor",
+        }
+    }
+
+    /// Why a real rock has it and the base model does not.
+    pub fn explanation(self) -> &'static str {
+        match self {
+            Effect::Microcracks => "real granite holds open grain-boundary cracks that close under the first load (the toe of the curve, a low early modulus, a high Poisson's ratio once they are closed); a freshly bonded packing has none",
+            Effect::WeibullBonds => "grain-boundary strengths spread with a weak tail (Weibull), so cracking starts earlier relative to the peak than a normal distribution's few weak bonds allow",
+            Effect::GrainClusters => "grains are angular and interlock; round bonded disks do not, which makes their tensile strength too high against the UCS and their friction angle too low (Potyondy & Cundall 2004)",
+            Effect::PlatenFriction => "steel platens grip the specimen's ends: cones of intact rock under the platens, cracks away from them, a higher apparent strength",
+            Effect::LoadingRate => "the lab loads far slower than a DEM can afford; a test that is too fast is stronger and more brittle",
+            Effect::Resolution => "the model's grains are larger than the rock's, and how many grains a crack must pass matters for how it grows",
+        }
+    }
+
+    /// The library's strengths (the base is the effect off).
+    pub fn grid(self) -> [f64; 3] {
+        match self {
+            Effect::Microcracks => [0.03, 0.06, 0.10],
+            Effect::WeibullBonds => [6.0, 3.5, 2.0],
+            Effect::GrainClusters => [2.8, 3.6, 4.5],
+            Effect::PlatenFriction => [0.1, 0.3, 0.6],
+            Effect::LoadingRate => [3.0, 8.0, 20.0],
+            Effect::Resolution => [0.75, 1.5, 2.0],
+        }
+    }
+
+    /// The coordinate the library is interpolated in, with the base (effect off) at `off()`.
+    pub fn axis(self, strength: f64) -> f64 {
+        match self {
+            Effect::WeibullBonds => 1.0 / strength,
+            Effect::LoadingRate | Effect::Resolution => strength.ln(),
+            _ => strength,
+        }
+    }
+
+    /// The axis coordinate of the base.
+    pub fn off(self) -> f64 {
+        match self {
+            // A Weibull modulus of ~4.5 has the base's coefficient of variation (0.25): the
+            // base sits there on the 1/m axis.
+            Effect::WeibullBonds => 1.0 / 4.5,
+            _ => 0.0,
+        }
+    }
+
+    /// The strength at an axis coordinate.
+    pub fn strength_at(self, axis: f64) -> f64 {
+        match self {
+            Effect::WeibullBonds => 1.0 / axis,
+            Effect::LoadingRate | Effect::Resolution => axis.exp(),
+            _ => axis,
+        }
+    }
+
+    /// The scene with the effect switched on at `strength`.
+    pub fn apply(self, scene: &Scene, strength: f64) -> Scene {
+        let mut s = scene.clone();
+        match self {
+            Effect::Microcracks => {
+                s.effects.microcracks = Some(crate::scene::Microcracks {
+                    fraction: strength,
+                    closure_strain: 1e-3,
+                })
+            }
+            Effect::WeibullBonds => s.effects.weibull_modulus = Some(strength),
+            Effect::GrainClusters => {
+                s.effects.clusters = Some(crate::scene::Clusters {
+                    radius_over_r_min: strength,
+                    strength_factor: 5.0,
+                })
+            }
+            Effect::PlatenFriction => s.material.platen_friction = strength,
+            Effect::LoadingRate => s.loading.platen_velocity_m_s *= strength,
+            Effect::Resolution => s.specimen.r_min_m *= strength,
+        }
+        s
+    }
+}
+
+/// The library: the calibrated base and each effect at each grid strength, over seeds.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Library {
+    pub base: Sample,
+    pub entries: Vec<(Effect, f64, Sample)>,
+    /// Change of each observable per unit ln(stiffness knob) and per unit ln(strength knob),
+    /// from one seed re-run with each knob × 1.25: how far re-calibration could move it.
+    pub sensitivity: Vec<(String, f64, f64)>,
+}
+
+/// Decision thresholds (tuned by the self-test on cases kept apart from those it scores).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Thresholds {
+    /// |z| above which a residual is beyond noise.
+    pub z_significant: f64,
+    /// How much an effect's score must undercut the base's to be named.
+    pub min_improvement: f64,
+}
+
+impl Default for Thresholds {
+    /// The values the full self-test's tuning cases chose (see README, "Sim-to-real gap").
+    fn default() -> Self {
+        Self {
+            z_significant: 3.0,
+            min_improvement: 6.0,
+        }
+    }
+}
+
+/// One observable's residual.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Residual {
+    pub observable: String,
+    pub stage: String,
+    pub lab: f64,
+    pub lab_sd: f64,
+    pub sim: f64,
+    pub sim_sd: f64,
+    pub z: f64,
+    pub beyond_noise: bool,
+    /// For residuals beyond noise: true if moving the calibration knobs within the lab's
+    /// uncertainty of UCS and E (±2 sd) cannot remove it.
+    pub structural: Option<bool>,
+    /// Calibrated on (not judged).
+    pub calibration: bool,
+}
+
+/// A candidate explanation: the base (no effect) or an effect at its best strength.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Candidate {
+    pub effect: Option<Effect>,
+    pub strength: Option<f64>,
+    pub chi2: f64,
+    pub score: f64,
+    pub weight: f64,
+    pub residuals: Vec<Residual>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub enum Verdict {
+    NoSignificantGap,
+    Effect { effect: Effect, strength: f64 },
+    Unexplained,
+}
+
+impl Verdict {
+    pub fn label(&self) -> String {
+        match self {
+            Verdict::NoSignificantGap => "no significant gap".into(),
+            Verdict::Effect { effect, .. } => effect.name().into(),
+            Verdict::Unexplained => "unexplained".into(),
+        }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Diagnosis {
+    pub verdict: Verdict,
+    /// Akaike weight of the verdict's candidate (the base for "no significant gap"; for
+    /// "unexplained", 1 − the best effect's weight).
+    pub confidence: f64,
+    pub held_out: usize,
+    pub before: Vec<Residual>,
+    /// Candidates, best first.
+    pub ranking: Vec<Candidate>,
+    pub thresholds: Thresholds,
+}
+
+pub(crate) fn residuals(
+    lab: &LabObservables,
+    sim: &Observables,
+    sim_sd: &Observables,
+    n: usize,
+    calibrated: &[String],
+    t: &Thresholds,
+) -> Vec<Residual> {
+    let mut out = Vec::new();
+    for o in OBSERVABLES {
+        let (Some(&l), Some(&s)) = (lab.value.get(o.name), sim.get(o.name)) else {
+            continue;
+        };
+        let ls = lab.sd.get(o.name).copied().unwrap_or(0.0);
+        let ss = sim_sd.get(o.name).copied().unwrap_or(0.0);
+        let m = lab.specimens.get(o.name).copied().unwrap_or(1.0).max(1.0);
+        let var = (ls * ls + ss * ss) / m + ss * ss / n.max(1) as f64;
+        let z = (s - l) / var.sqrt().max(1e-12);
+        let calibration = calibrated.iter().any(|c| c == o.name);
+        out.push(Residual {
+            observable: o.name.into(),
+            stage: o.stage.into(),
+            lab: l,
+            lab_sd: ls,
+            sim: s,
+            sim_sd: ss,
+            z,
+            beyond_noise: !calibration && z.abs() > t.z_significant,
+            structural: None,
+            calibration,
+        });
+    }
+    out
+}
+
+pub(crate) fn chi2(r: &[Residual]) -> f64 {
+    r.iter().filter(|r| !r.calibration).map(|r| r.z * r.z).sum()
+}
+
+/// Linear interpolation of the observables at `x` between points (axis, observables) sorted
+/// by axis; clamped to the ends.
+fn interpolate(points: &[(f64, &Observables)], x: f64) -> Observables {
+    let mut out = Observables::new();
+    let k = points
+        .windows(2)
+        .position(|w| x <= w[1].0)
+        .unwrap_or(points.len().saturating_sub(2));
+    let (a, b) = (points[k], points[(k + 1).min(points.len() - 1)]);
+    let f = if b.0 > a.0 {
+        ((x - a.0) / (b.0 - a.0)).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    for (name, va) in a.1 {
+        if let Some(vb) = b.1.get(name) {
+            out.insert(name.clone(), va + f * (vb - va));
+        }
+    }
+    out
+}
+
+/// The diagnosis of lab observables (with their sds) against the library.
+pub fn diagnose(
+    lab: &LabObservables,
+    calibrated: &[String],
+    library: &Library,
+    t: &Thresholds,
+) -> Diagnosis {
+    // The calibrated model matches UCS and E by construction: its calibration observables are
+    // the lab's (the knobs put them there), everything else is the model's own.
+    let on_lab = |m: &Observables| {
+        let mut m = m.clone();
+        for c in calibrated {
+            if let Some(v) = lab.value.get(c) {
+                m.insert(c.clone(), *v);
+            }
+        }
+        m
+    };
+    let base = &library.base;
+    let mut before = residuals(lab, &on_lab(&base.mean), &base.sd, base.n, calibrated, t);
+    // Structural or tuning: the knobs may move within ±2 sd of the lab's E and UCS.
+    let span = |name: &str| {
+        lab.value
+            .get(name)
+            .zip(lab.sd.get(name))
+            .map(|(v, s)| 2.0 * s / v)
+            .unwrap_or(0.0)
+    };
+    let (span_a, span_b) = (span("young_gpa"), span("ucs_mpa"));
+    for r in before.iter_mut().filter(|r| r.beyond_noise) {
+        let reach = library
+            .sensitivity
+            .iter()
+            .find(|s| s.0 == r.observable)
+            .map(|s| s.1.abs() * span_a + s.2.abs() * span_b)
+            .unwrap_or(0.0);
+        r.structural = Some((r.sim - r.lab).abs() > reach);
+    }
+    let held_out = before.iter().filter(|r| !r.calibration).count();
+    let mut ranking = vec![Candidate {
+        effect: None,
+        strength: None,
+        chi2: chi2(&before),
+        score: chi2(&before),
+        weight: 0.0,
+        residuals: before.clone(),
+    }];
+    for effect in Effect::ALL {
+        let mut points: Vec<(f64, &Observables, &Observables)> =
+            vec![(effect.off(), &base.mean, &base.sd)];
+        for (e, strength, sample) in &library.entries {
+            if *e == effect {
+                points.push((effect.axis(*strength), &sample.mean, &sample.sd));
+            }
+        }
+        if points.len() < 2 {
+            continue;
+        }
+        points.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let means: Vec<(f64, &Observables)> = points.iter().map(|p| (p.0, p.1)).collect();
+        let sds: Vec<(f64, &Observables)> = points.iter().map(|p| (p.0, p.2)).collect();
+        let (lo, hi) = (points[0].0, points[points.len() - 1].0);
+        let mut best: Option<(f64, Vec<Residual>, f64)> = None;
+        for k in 0..=60 {
+            let x = lo + (hi - lo) * k as f64 / 60.0;
+            let m = on_lab(&interpolate(&means, x));
+            let sd = interpolate(&sds, x);
+            let r = residuals(lab, &m, &sd, base.n, calibrated, t);
+            let c = chi2(&r);
+            if best.as_ref().is_none_or(|b| c < b.2) {
+                best = Some((x, r, c));
+            }
+        }
+        let (x, r, c) = best.expect("61 points tried");
+        ranking.push(Candidate {
+            effect: Some(effect),
+            strength: Some(effect.strength_at(x)),
+            chi2: c,
+            score: c + 2.0,
+            weight: 0.0,
+            residuals: r,
+        });
+    }
+    let min_score = ranking
+        .iter()
+        .map(|c| c.score)
+        .fold(f64::INFINITY, f64::min);
+    let total: f64 = ranking
+        .iter()
+        .map(|c| (-(c.score - min_score) / 2.0).exp())
+        .sum();
+    for c in &mut ranking {
+        c.weight = (-(c.score - min_score) / 2.0).exp() / total;
+    }
+    ranking.sort_by(|a, b| a.score.total_cmp(&b.score));
+    let base_c = ranking
+        .iter()
+        .find(|c| c.effect.is_none())
+        .cloned()
+        .unwrap();
+    let best_effect = ranking.iter().find(|c| c.effect.is_some()).cloned();
+    let any_gap = before.iter().any(|r| r.beyond_noise);
+    let (verdict, confidence) = if !any_gap {
+        (Verdict::NoSignificantGap, base_c.weight)
+    } else {
+        match best_effect {
+            Some(b)
+                if base_c.score - b.score >= t.min_improvement
+                    && !b.residuals.iter().any(|r| r.beyond_noise) =>
+            {
+                (
+                    Verdict::Effect {
+                        effect: b.effect.unwrap(),
+                        strength: b.strength.unwrap(),
+                    },
+                    b.weight,
+                )
+            }
+            Some(b) => (Verdict::Unexplained, 1.0 - b.weight),
+            None => (Verdict::Unexplained, 1.0),
+        }
+    };
+    Diagnosis {
+        verdict,
+        confidence,
+        held_out,
+        before,
+        ranking,
+        thresholds: *t,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A straight line to the peak has no extra strain in any stage; a toe (a softer start)
+    /// shows in the closure stage only.
+    #[test]
+    fn curve_stages_see_a_toe_and_nothing_on_a_line() {
+        let e = 10e9;
+        let line: Vec<(f64, f64)> = (0..=100)
+            .map(|k| (k as f64 * 1e-4, e * k as f64 * 1e-4))
+            .chain((1..30).map(|k| (0.01 + k as f64 * 1e-4, 100e6 - k as f64 * 2e6)))
+            .collect();
+        let st = curve_stages(&line).unwrap();
+        for v in &st[..4] {
+            assert!(v.abs() < 0.02, "{st:?}");
+        }
+        // Post-peak: 70 % reached after 15 rows of 1e-4 strain: 15e-4 · E / UCS = 0.15.
+        assert!((st[4] - 0.15).abs() < 0.011, "{st:?}");
+        // A toe: an extra 0.1 % strain taken up below 10 % of the peak.
+        let toe: Vec<(f64, f64)> = line
+            .iter()
+            .map(|&(s, sigma)| (s + 1e-3 * (1.0 - (-sigma / 5e6).exp()), sigma))
+            .collect();
+        let st = curve_stages(&toe).unwrap();
+        assert!((st[0] - 0.1).abs() < 0.01, "{st:?}");
+        assert!(st[1].abs() < 0.01 && st[2].abs() < 0.01, "{st:?}");
+    }
+
+    fn obs(pairs: &[(&str, f64)]) -> Observables {
+        pairs.iter().map(|(k, v)| (k.to_string(), *v)).collect()
+    }
+
+    /// A synthetic library where one effect moves ci_ratio and another tensile_ratio: a lab
+    /// record lying on the first's line is attributed to it at the right strength, one matching
+    /// the base gets "no significant gap", and one off every line gets "unexplained".
+    #[test]
+    fn diagnosis_finds_the_effect_that_made_the_gap() {
+        let sd = obs(&[
+            ("ci_ratio", 0.02),
+            ("tensile_ratio", 0.005),
+            ("poisson", 0.01),
+        ]);
+        let base = obs(&[("ci_ratio", 0.8), ("tensile_ratio", 0.1), ("poisson", 0.2)]);
+        let sample = |m: Observables| Sample {
+            mean: m,
+            sd: sd.clone(),
+            n: 3,
+        };
+        let mut entries = Vec::new();
+        for p in Effect::WeibullBonds.grid() {
+            let x = Effect::WeibullBonds.axis(p) - Effect::WeibullBonds.off();
+            entries.push((
+                Effect::WeibullBonds,
+                p,
+                sample(obs(&[
+                    ("ci_ratio", 0.8 - x),
+                    ("tensile_ratio", 0.1),
+                    ("poisson", 0.2),
+                ])),
+            ));
+        }
+        for p in Effect::GrainClusters.grid() {
+            entries.push((
+                Effect::GrainClusters,
+                p,
+                sample(obs(&[
+                    ("ci_ratio", 0.8),
+                    ("tensile_ratio", 0.1 - 0.01 * p),
+                    ("poisson", 0.2),
+                ])),
+            ));
+        }
+        let library = Library {
+            base: sample(base.clone()),
+            entries,
+            sensitivity: vec![("ci_ratio".into(), 0.0, 0.0)],
+        };
+        let lab_sd = obs(&[
+            ("ci_ratio", 0.02),
+            ("tensile_ratio", 0.005),
+            ("poisson", 0.01),
+        ]);
+        let lab_of = |value: Observables| LabObservables {
+            value,
+            sd: lab_sd.clone(),
+            specimens: Observables::new(),
+        };
+        let t = Thresholds::default();
+        // On the Weibull line at m = 2.5: ci = 0.8 − (0.4 − 0.2222).
+        let lab = obs(&[
+            ("ci_ratio", 0.8 - (0.4 - 1.0 / 4.5)),
+            ("tensile_ratio", 0.1),
+            ("poisson", 0.2),
+        ]);
+        let d = diagnose(&lab_of(lab), &[], &library, &t);
+        match d.verdict {
+            Verdict::Effect { effect, strength } => {
+                assert_eq!(effect, Effect::WeibullBonds);
+                assert!((strength - 2.5).abs() < 0.1, "{strength}");
+            }
+            v => panic!("{v:?}"),
+        }
+        assert!(d
+            .before
+            .iter()
+            .any(|r| r.observable == "ci_ratio" && r.beyond_noise));
+        assert_eq!(
+            d.before
+                .iter()
+                .find(|r| r.observable == "ci_ratio")
+                .unwrap()
+                .structural,
+            Some(true)
+        );
+        assert!(d.confidence > 0.5);
+        let d = diagnose(&lab_of(base), &[], &library, &t);
+        assert_eq!(d.verdict, Verdict::NoSignificantGap);
+        let odd = obs(&[("ci_ratio", 0.8), ("tensile_ratio", 0.1), ("poisson", 0.35)]);
+        let d = diagnose(&lab_of(odd), &[], &library, &t);
+        assert_eq!(d.verdict, Verdict::Unexplained);
+    }
+}

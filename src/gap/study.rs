@@ -1,0 +1,873 @@
+//! Running the gap diagnosis: the laboratory programme on the model, the calibrated base, the
+//! effect library, and the self-test on synthetic records whose effect is withheld.
+//!
+//! Every programme run is cached as JSON under `DIR/runs/` by name, so a killed `gap` or
+//! `gap selftest` resumes without redoing finished runs (and the self-test's library is reused
+//! by a later self-test in the same folder).
+
+use super::{
+    diagnose, lab_observables, Diagnosis, Effect, Library, Observables, Sample, Thresholds, Verdict,
+};
+use crate::calibrate::{calibrate, scaled, Targets};
+use crate::job;
+use crate::lab::{self, LabRecord, MapCrack, Measured};
+use crate::scene::{Scene, TestKind, MPA};
+use anyhow::{Context, Result};
+use rand::{Rng, SeedableRng};
+use rand_distr::{Distribution, Normal};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// How the diagnosis runs the model.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct GapOptions {
+    /// Seeds per configuration (the model's own spread comes from them).
+    pub seeds: usize,
+    /// Particles per UCS specimen, about (Rmin follows); None keeps the scene's.
+    pub particles: Option<usize>,
+    /// Programmes run at the same time.
+    pub parallel: usize,
+    pub thresholds: Thresholds,
+}
+
+impl Default for GapOptions {
+    fn default() -> Self {
+        Self {
+            seeds: 3,
+            particles: Some(1100),
+            parallel: 2,
+            thresholds: Thresholds::default(),
+        }
+    }
+}
+
+/// Which tests the programme holds.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Programme {
+    pub brazilian: bool,
+    /// σ3/UCS of the confined test, if one.
+    pub confinement_ratio: Option<f64>,
+}
+
+/// What one programme run gives: the observables, the UCS curve (strain, Pa) and crack map.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct ProgrammeRun {
+    pub observables: Observables,
+    pub curve: Vec<(f64, f64)>,
+    pub cracks: Vec<MapCrack>,
+    pub particles: usize,
+    pub wall_s: f64,
+}
+
+/// The scene with about `particles` disks in its specimen (Rmin from the area, as the REV
+/// study does it).
+pub fn with_particles(scene: &Scene, particles: usize) -> Scene {
+    let mut s = scene.clone();
+    let sp = &mut s.specimen;
+    sp.r_min_m = (sp.width_m * sp.height_m * (1.0 - sp.porosity)
+        / (particles as f64 * std::f64::consts::PI * 1.805))
+        .sqrt();
+    s
+}
+
+/// Runs the programme on `scene`: the UCS test, then the Brazilian disc (diameter = the
+/// specimen's width, half the platen speed) and the confined test at σ3 = ratio × this run's
+/// UCS, each on its own specimen of the same seed and material.
+pub fn run_programme(scene: &Scene, p: &Programme) -> Result<ProgrammeRun> {
+    let t0 = std::time::Instant::now();
+    let mut ucs_scene = scene.clone();
+    ucs_scene.loading.test = TestKind::Ucs;
+    let out = job::run(&ucs_scene, &mut job::Silent)?;
+    let r = &out.results;
+    let ucs = r.ucs;
+    let mut o = Observables::new();
+    o.insert("ucs_mpa".into(), ucs / MPA);
+    o.insert("young_gpa".into(), r.young_tangent / 1e9);
+    o.insert("poisson".into(), r.poisson);
+    if let Some(v) = r.cis {
+        o.insert("ci_ratio".into(), v / ucs);
+    }
+    if let Some(v) = r.cds {
+        o.insert("cd_ratio".into(), v / ucs);
+    }
+    if let Some(v) = r.ae_peak_stress_pre_peak {
+        o.insert("ae_peak_ratio".into(), v / ucs);
+    }
+    let curve: Vec<(f64, f64)> = out
+        .record
+        .curve
+        .iter()
+        .map(|c| (c.strain_axial, c.stress))
+        .collect();
+    super::curve_observables(&curve, &mut o);
+    let pattern = crate::output::failure_pattern(&out);
+    let size = pattern.hi - pattern.lo;
+    let cracks: Vec<MapCrack> = pattern
+        .cracks
+        .iter()
+        .filter(|c| !c.kind.on_joint())
+        .map(|c| MapCrack {
+            x: (c.pos.x - pattern.lo.x) / size.x,
+            y: (c.pos.y - pattern.lo.y) / size.y,
+            angle_deg: c.angle_deg,
+            tensile: c.kind == crate::bonds::CrackKind::Tensile,
+        })
+        .collect();
+    super::crack_observables(&cracks, &mut o);
+    if p.brazilian {
+        let mut b = scene.clone();
+        b.loading.test = TestKind::Brazilian;
+        b.specimen.height_m = b.specimen.width_m;
+        b.loading.platen_velocity_m_s *= 0.5;
+        let out = job::run(&b, &mut job::Silent)?;
+        let st = crate::output::brazilian_tensile_strength(out.results.ucs);
+        o.insert("tensile_ratio".into(), st / ucs);
+    }
+    if let Some(ratio) = p.confinement_ratio {
+        let mut c = scene.clone();
+        c.loading.test = TestKind::Biaxial;
+        let s3 = ratio * ucs;
+        c.loading.confining_stress_mpa = s3 / MPA;
+        let out = job::run(&c, &mut job::Silent)?;
+        o.insert("confinement_gain".into(), (out.results.ucs - ucs) / s3);
+    }
+    Ok(ProgrammeRun {
+        observables: o,
+        curve,
+        cracks,
+        particles: out.specimen.model.particles.len(),
+        wall_s: t0.elapsed().as_secs_f64(),
+    })
+}
+
+/// Runs named programmes in parallel, each cached in `dir/runs/NAME.json`.
+pub struct Runner<'a> {
+    pub dir: PathBuf,
+    pub parallel: usize,
+    /// Called with each finished run's name (for a progress bar).
+    pub progress: &'a (dyn Fn(&str) + Sync),
+}
+
+impl Runner<'_> {
+    pub fn run_all(&self, jobs: &[(String, Scene, Programme)]) -> Result<Vec<ProgrammeRun>> {
+        use rayon::prelude::*;
+        let runs = self.dir.join("runs");
+        std::fs::create_dir_all(&runs)
+            .with_context(|| format!("cannot create {}", runs.display()))?;
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(self.parallel.max(1))
+            .build()?;
+        pool.install(|| {
+            jobs.par_iter()
+                .map(|(name, scene, p)| {
+                    let path = runs.join(format!("{name}.json"));
+                    if let Ok(text) = std::fs::read_to_string(&path) {
+                        if let Ok(run) = serde_json::from_str::<ProgrammeRun>(&text) {
+                            (self.progress)(name);
+                            return Ok(run);
+                        }
+                    }
+                    let run = run_programme(scene, p).with_context(|| format!("run {name}"))?;
+                    // Written whole, then renamed: a killed run leaves no half file.
+                    let tmp = path.with_extension("json.partial");
+                    std::fs::write(&tmp, serde_json::to_string(&run)?)?;
+                    std::fs::rename(&tmp, &path)?;
+                    (self.progress)(name);
+                    Ok(run)
+                })
+                .collect()
+        })
+    }
+}
+
+/// The seed of seed index `k` of a configuration (the same for every configuration, so that
+/// library entries differ from the base by their effect, not by their packings).
+fn seed_of(base: &Scene, k: usize) -> u64 {
+    base.seed.wrapping_add(k as u64)
+}
+
+/// The library jobs: the base, each effect at each grid strength, and the two sensitivity runs.
+pub fn library_jobs(base: &Scene, p: &Programme, seeds: usize) -> Vec<(String, Scene, Programme)> {
+    let mut jobs = Vec::new();
+    for k in 0..seeds {
+        let mut s = base.clone();
+        s.seed = seed_of(base, k);
+        jobs.push((format!("base_s{k}"), s, *p));
+    }
+    for effect in Effect::ALL {
+        for strength in effect.grid() {
+            for k in 0..seeds {
+                let mut s = effect.apply(base, strength);
+                s.seed = seed_of(base, k);
+                jobs.push((format!("{}_{strength}_s{k}", effect.name()), s, *p));
+            }
+        }
+    }
+    let mut a = scaled(base, 1.25, 1.0);
+    a.seed = seed_of(base, 0);
+    jobs.push(("knob_stiffness_s0".into(), a, *p));
+    let mut b = scaled(base, 1.0, 1.25);
+    b.seed = seed_of(base, 0);
+    jobs.push(("knob_strength_s0".into(), b, *p));
+    jobs
+}
+
+/// The library from the runs of `library_jobs` (same order).
+pub fn library_from(runs: &[ProgrammeRun], seeds: usize) -> Library {
+    let obs = |k: usize| runs[k].observables.clone();
+    let base_runs: Vec<Observables> = (0..seeds).map(obs).collect();
+    let base = Sample::of(&base_runs);
+    let mut entries = Vec::new();
+    let mut k = seeds;
+    for effect in Effect::ALL {
+        for strength in effect.grid() {
+            let v: Vec<Observables> = (k..k + seeds).map(obs).collect();
+            entries.push((effect, strength, Sample::of(&v)));
+            k += seeds;
+        }
+    }
+    // One noise level per observable for every candidate: the seed-to-seed variance pooled
+    // over the base and all entries (19 configurations × (seeds − 1) degrees of freedom),
+    // far steadier than the few seeds of one configuration give.
+    let mut pooled = Observables::new();
+    let mut dof = BTreeMap::<String, f64>::new();
+    for (name, _) in base.mean.iter() {
+        let mut add = |s: &Sample| {
+            if let Some(sd) = s.sd.get(name) {
+                let d = s.n.saturating_sub(1) as f64;
+                *pooled.entry(name.clone()).or_insert(0.0) += d * sd * sd;
+                *dof.entry(name.clone()).or_insert(0.0) += d;
+            }
+        };
+        add(&base);
+        for e in &entries {
+            add(&e.2);
+        }
+    }
+    for (name, v) in pooled.iter_mut() {
+        *v = (*v / dof[name].max(1.0)).sqrt();
+    }
+    let mut base = base;
+    base.sd = pooled.clone();
+    for e in &mut entries {
+        e.2.sd = pooled.clone();
+    }
+    let (a, b) = (&runs[k].observables, &runs[k + 1].observables);
+    let b0 = &runs[0].observables;
+    let ln = 1.25f64.ln();
+    let sensitivity = b0
+        .iter()
+        .filter_map(|(name, v0)| {
+            Some((
+                name.clone(),
+                (a.get(name)? - v0) / ln,
+                (b.get(name)? - v0) / ln,
+            ))
+        })
+        .collect();
+    Library {
+        base,
+        entries,
+        sensitivity,
+    }
+}
+
+/// A lab record with its curve and crack map, as read from files.
+pub struct LabData {
+    pub record: LabRecord,
+    pub curve: Option<Vec<(f64, f64)>>,
+    pub cracks: Option<Vec<MapCrack>>,
+}
+
+impl LabData {
+    /// Reads the record and the files it names (relative to it).
+    pub fn read(path: &Path) -> Result<LabData> {
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("cannot read lab record {}", path.display()))?;
+        let record = LabRecord::from_ron_str(&text, &path.display().to_string())?;
+        let dir = path.parent().unwrap_or(Path::new("."));
+        let read = |name: &str| -> Result<(String, String)> {
+            let p = dir.join(name);
+            let shown = p.display().to_string();
+            let text = std::fs::read_to_string(&p).with_context(|| {
+                format!(
+                    "{}: cannot read the file named by the record: {shown}",
+                    path.display()
+                )
+            })?;
+            Ok((text, shown))
+        };
+        let curve = match &record.curve {
+            Some(name) => {
+                let (text, shown) = read(name)?;
+                Some(lab::parse_curve(&text, &shown)?)
+            }
+            None => None,
+        };
+        let cracks = match &record.crack_map {
+            Some(name) => {
+                let (text, shown) = read(name)?;
+                Some(lab::parse_crack_map(&text, &shown)?)
+            }
+            None => None,
+        };
+        Ok(LabData {
+            record,
+            curve,
+            cracks,
+        })
+    }
+
+    pub fn observables(&self) -> super::LabObservables {
+        lab_observables(&self.record, self.curve.as_deref(), self.cracks.as_deref())
+    }
+
+    pub fn programme(&self) -> Programme {
+        Programme {
+            brazilian: self.record.tensile_mpa.is_some(),
+            confinement_ratio: super::confinement_ratio(&self.record),
+        }
+    }
+}
+
+/// The base calibrated on the record's UCS and E (mean over the seeds' UCS tests), with the
+/// calibration log.
+pub fn calibrated_base(
+    scene: &Scene,
+    lab: &LabRecord,
+    seeds: usize,
+    runner: &Runner,
+) -> Result<(Scene, Vec<crate::calibrate::Iteration>, bool)> {
+    let (Some(u), Some(e)) = (lab.ucs_mpa, lab.young_gpa) else {
+        return Ok((scene.clone(), Vec::new(), false));
+    };
+    let targets = Targets {
+        ucs: u.value * MPA,
+        young: e.value * 1e9,
+    };
+    let only_ucs = Programme {
+        brazilian: false,
+        confinement_ratio: None,
+    };
+    let mut iteration = 0;
+    let mut measure = |s: &Scene| -> Result<(f64, f64)> {
+        iteration += 1;
+        let jobs: Vec<(String, Scene, Programme)> = (0..seeds)
+            .map(|k| {
+                let mut x = s.clone();
+                x.seed = seed_of(scene, k);
+                (format!("calibration_{iteration}_s{k}"), x, only_ucs)
+            })
+            .collect();
+        let runs = runner.run_all(&jobs)?;
+        let n = runs.len() as f64;
+        let mean = |name: &str| runs.iter().map(|r| r.observables[name]).sum::<f64>() / n;
+        Ok((mean("ucs_mpa") * MPA, mean("young_gpa") * 1e9))
+    };
+    let (calibrated, ok, log) = calibrate(scene, targets, 0.03, 5, &mut measure, &mut |_| {})?;
+    Ok((calibrated, log, ok))
+}
+
+/// The winner re-run: the effect at its fitted strength, re-calibrated by one step of the
+/// scaling law from its own UCS and E, over the seeds. Returns its sample.
+pub fn verify(
+    base: &Scene,
+    effect: Effect,
+    strength: f64,
+    lab: &Observables,
+    p: &Programme,
+    seeds: usize,
+    runner: &Runner,
+) -> Result<Sample> {
+    let with = effect.apply(base, strength);
+    let jobs = |s: &Scene, tag: &str| -> Vec<(String, Scene, Programme)> {
+        (0..seeds)
+            .map(|k| {
+                let mut x = s.clone();
+                x.seed = seed_of(base, k);
+                (
+                    format!("verify_{}_{strength:.4}_{tag}_s{k}", effect.name()),
+                    x,
+                    *p,
+                )
+            })
+            .collect()
+    };
+    let first = runner.run_all(&jobs(&with, "raw"))?;
+    let first = Sample::of(
+        &first
+            .iter()
+            .map(|r| r.observables.clone())
+            .collect::<Vec<_>>(),
+    );
+    let a = lab.get("young_gpa").zip(first.mean.get("young_gpa"));
+    let b = lab.get("ucs_mpa").zip(first.mean.get("ucs_mpa"));
+    let a = a.map(|(l, m)| l / m).unwrap_or(1.0);
+    let b = b.map(|(l, m)| l / m).unwrap_or(1.0);
+    let recal = scaled(&with, a, b);
+    let runs = runner.run_all(&jobs(&recal, "recalibrated"))?;
+    Ok(Sample::of(
+        &runs
+            .iter()
+            .map(|r| r.observables.clone())
+            .collect::<Vec<_>>(),
+    ))
+}
+
+/// A class of self-test case: no effect, a library effect, or a change outside the library.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, PartialOrd, Ord)]
+pub enum CaseKind {
+    None,
+    Library(Effect),
+    /// Grain friction lowered (0.8 → 0.25–0.45): not a library effect.
+    GrainFriction,
+    /// Bond shear strengths × 0.45–0.65 (the shear/normal ratio changed): not a library effect.
+    BondShearRatio,
+}
+
+impl CaseKind {
+    pub fn all() -> Vec<CaseKind> {
+        let mut v = vec![CaseKind::None];
+        v.extend(Effect::ALL.iter().map(|e| CaseKind::Library(*e)));
+        v.push(CaseKind::GrainFriction);
+        v.push(CaseKind::BondShearRatio);
+        v
+    }
+
+    pub fn label(self) -> String {
+        match self {
+            CaseKind::None => "none".into(),
+            CaseKind::Library(e) => e.name().into(),
+            CaseKind::GrainFriction => "foreign: grain friction".into(),
+            CaseKind::BondShearRatio => "foreign: bond shear/normal".into(),
+        }
+    }
+
+    /// The verdict label a correct diagnosis gives.
+    pub fn expected(self) -> String {
+        match self {
+            CaseKind::None => "no significant gap".into(),
+            CaseKind::Library(e) => e.name().into(),
+            _ => "unexplained".into(),
+        }
+    }
+
+    /// The scene of a case of this kind at uniform draw `u` ∈ [0, 1) of its strength range,
+    /// and the strength.
+    pub fn apply(self, base: &Scene, u: f64) -> (Scene, f64) {
+        match self {
+            CaseKind::None => (base.clone(), 0.0),
+            CaseKind::Library(e) => {
+                let g = e.grid();
+                let (lo, hi) = (e.axis(g[0]), e.axis(g[2]));
+                let strength = e.strength_at(lo + u * (hi - lo));
+                (e.apply(base, strength), strength)
+            }
+            CaseKind::GrainFriction => {
+                let mu = 0.25 + 0.2 * u;
+                let mut s = base.clone();
+                s.material.friction = mu;
+                (s, mu)
+            }
+            CaseKind::BondShearRatio => {
+                let f = 0.45 + 0.2 * u;
+                let mut s = base.clone();
+                s.material.bond_shear_mean_mpa *= f;
+                s.material.bond_shear_sd_mpa *= f;
+                (s, f)
+            }
+        }
+    }
+}
+
+/// A synthetic lab record from the runs of `runs.len()` specimens: each scalar the mean over the
+/// specimens of the value with the measurement noise of its default uncertainty; the curve of
+/// the first specimen (with 0.3 % of the UCS of noise on each point). The crack map (written by
+/// the caller) holds every specimen's cracks.
+pub fn synthetic_record(
+    runs: &[ProgrammeRun],
+    confinement_ratio: f64,
+    rng: &mut impl Rng,
+) -> (LabRecord, Vec<(f64, f64)>) {
+    let m = runs.len().max(1);
+    let mut noisy = |name: &str, key: &str, scale_by_ucs: bool| -> Option<f64> {
+        let mut sum = 0.0;
+        for r in runs {
+            let o = &r.observables;
+            let v = o.get(key)? * if scale_by_ucs { o["ucs_mpa"] } else { 1.0 };
+            let (sd, relative) = lab::default_sd(name);
+            let sd = if relative { sd * v.abs() } else { sd };
+            sum += v + Normal::new(0.0, sd).unwrap().sample(rng);
+        }
+        Some(sum / m as f64)
+    };
+    let measured = |v: Option<f64>| v.map(|value| Measured { value, sd: None });
+    let ucs = noisy("ucs_mpa", "ucs_mpa", false);
+    let young = noisy("young_gpa", "young_gpa", false);
+    let poisson = noisy("poisson", "poisson", false).map(|v| v.clamp(-0.99, 0.99));
+    let tensile = noisy("tensile_mpa", "tensile_ratio", true);
+    let ci = noisy("ci_mpa", "ci_ratio", true);
+    let cd = noisy("cd_mpa", "cd_ratio", true);
+    let ae = noisy("ae_peak_stress_mpa", "ae_peak_ratio", true);
+    let mut record = LabRecord {
+        version: lab::LAB_VERSION,
+        name: "synthetic".into(),
+        source: "rockdem gap selftest".into(),
+        specimens: m,
+        ucs_mpa: measured(ucs),
+        young_gpa: measured(young),
+        poisson: measured(poisson),
+        tensile_mpa: measured(tensile),
+        ci_mpa: measured(ci),
+        cd_mpa: measured(cd),
+        ae_peak_stress_mpa: measured(ae),
+        confined: Vec::new(),
+        curve: Some("curve.csv".into()),
+        crack_map: Some("cracks.csv".into()),
+        calibrate_on: vec!["ucs_mpa".into(), "young_gpa".into()],
+    };
+    // The confined tests at one σ3 (the ratio × the mean true UCS), their peaks averaged.
+    let ucs_true = runs.iter().map(|r| r.observables["ucs_mpa"]).sum::<f64>() / m as f64;
+    let s3 = confinement_ratio * ucs_true;
+    let mut peaks = Vec::new();
+    for r in runs {
+        if let Some(gain) = r.observables.get("confinement_gain") {
+            let u = r.observables["ucs_mpa"];
+            // The run's confined test was at ratio × its own UCS: its peak, rescaled to σ3.
+            let peak = u + gain * s3;
+            let (sd, _) = lab::default_sd("confined_peak_mpa");
+            peaks.push(peak + Normal::new(0.0, sd * peak).unwrap().sample(rng));
+        }
+    }
+    if !peaks.is_empty() {
+        record.confined.push(lab::Confined {
+            sigma3_mpa: s3,
+            peak_mpa: Measured {
+                value: peaks.iter().sum::<f64>() / peaks.len() as f64,
+                sd: None,
+            },
+        });
+    }
+    let point_noise = Normal::new(0.0, 0.003 * ucs_true * MPA).unwrap();
+    let curve = runs[0]
+        .curve
+        .iter()
+        .map(|&(e, s)| (e, s + point_noise.sample(rng)))
+        .collect();
+    (record, curve)
+}
+
+/// One scored self-test case.
+#[derive(Debug, Clone, Serialize)]
+pub struct CaseResult {
+    pub case: usize,
+    pub kind: CaseKind,
+    pub strength: f64,
+    pub seed: u64,
+    /// Tuning (thresholds chosen on it) or scoring.
+    pub tuning: bool,
+    pub verdict: String,
+    pub expected: String,
+    pub correct: bool,
+    /// χ² over the held-out observables before and after (the winner's, at its fitted strength).
+    pub chi2_before: f64,
+    pub chi2_after: f64,
+    pub held_out: usize,
+    /// The three largest residuals before, (observable, z).
+    pub largest: Vec<(String, f64)>,
+}
+
+/// The case's diagnosis label and χ² before/after.
+pub fn judge(d: &Diagnosis) -> (String, f64, f64) {
+    let before = d
+        .ranking
+        .iter()
+        .find(|c| c.effect.is_none())
+        .map(|c| c.chi2)
+        .unwrap_or(f64::NAN);
+    let after = match d.verdict {
+        Verdict::Effect { effect, .. } => d
+            .ranking
+            .iter()
+            .find(|c| c.effect == Some(effect))
+            .map(|c| c.chi2)
+            .unwrap_or(before),
+        _ => before,
+    };
+    (d.verdict.label(), before, after)
+}
+
+/// Diagnoses the case records in `cases` (the LabData read back from disk) with thresholds `t`.
+pub fn diagnose_cases(
+    cases: &[(usize, CaseKind, f64, u64, bool, LabData)],
+    library: &Library,
+    t: &Thresholds,
+) -> Vec<CaseResult> {
+    cases
+        .iter()
+        .map(|(case, kind, strength, seed, tuning, data)| {
+            let lab = data.observables();
+            let d = diagnose(&lab, &data.record.calibrate_on, library, t);
+            let (verdict, before, after) = judge(&d);
+            let expected = kind.expected();
+            let mut largest: Vec<(String, f64)> = d
+                .before
+                .iter()
+                .filter(|r| !r.calibration)
+                .map(|r| (r.observable.clone(), r.z))
+                .collect();
+            largest.sort_by(|a, b| b.1.abs().total_cmp(&a.1.abs()));
+            largest.truncate(3);
+            CaseResult {
+                case: *case,
+                kind: *kind,
+                strength: *strength,
+                seed: *seed,
+                tuning: *tuning,
+                correct: verdict == expected,
+                verdict,
+                expected,
+                chi2_before: before,
+                chi2_after: after,
+                held_out: d.held_out,
+                largest,
+            }
+        })
+        .collect()
+}
+
+/// The thresholds that score best on the tuning cases (ties: the more conservative, larger
+/// ones), from a grid.
+pub fn tune(
+    cases: &[(usize, CaseKind, f64, u64, bool, LabData)],
+    library: &Library,
+) -> (Thresholds, f64) {
+    let tuning: Vec<_> = cases.iter().filter(|c| c.4).collect();
+    let mut best = (Thresholds::default(), -1.0);
+    for z in [2.0, 2.5, 3.0, 3.5, 4.0, 5.0] {
+        for m in [2.0, 4.0, 6.0, 10.0, 15.0] {
+            let t = Thresholds {
+                z_significant: z,
+                min_improvement: m,
+            };
+            let correct = tuning
+                .iter()
+                .filter(|(_, kind, _, _, _, data)| {
+                    let lab = data.observables();
+                    let d = diagnose(&lab, &data.record.calibrate_on, library, &t);
+                    d.verdict.label() == kind.expected()
+                })
+                .count();
+            let acc = correct as f64 / tuning.len().max(1) as f64;
+            if acc >= best.1 {
+                best = (t, acc);
+            }
+        }
+    }
+    best
+}
+
+/// The random draws of case `k`: its strength draw and its noise stream, from the self-test
+/// seed, apart from the library's seeds.
+pub fn case_rng(seed: u64, k: usize) -> rand_chacha::ChaCha8Rng {
+    rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ (0x5E1F_7E57 + k as u64 * 7919))
+}
+
+/// The seed of case `k`'s specimens: far from the library's.
+pub fn case_seed(base: &Scene, k: usize) -> u64 {
+    base.seed.wrapping_add(100_000 + 17 * k as u64)
+}
+
+/// Specimens per synthetic record: five of each test, as the ISRM suggested methods ask for.
+pub const CASE_SPECIMENS: usize = 5;
+
+/// The whole diagnosis of a lab record against a scene, with its report.
+pub fn run_gap(
+    data: &LabData,
+    lab_path: &Path,
+    scene: &Scene,
+    dir: &Path,
+    options: &GapOptions,
+    progress: &(dyn Fn(&str) + Sync),
+) -> Result<super::report::GapReport> {
+    let t0 = std::time::Instant::now();
+    let lab = data.observables();
+    let programme = data.programme();
+    let runner = Runner {
+        dir: dir.to_path_buf(),
+        parallel: options.parallel,
+        progress,
+    };
+    let scene = match options.particles {
+        Some(n) => with_particles(scene, n),
+        None => scene.clone(),
+    };
+    let (base, calibration, converged) =
+        calibrated_base(&scene, &data.record, options.seeds, &runner)?;
+    let jobs = library_jobs(&base, &programme, options.seeds);
+    let runs = runner.run_all(&jobs)?;
+    let library = library_from(&runs, options.seeds);
+    let d = diagnose(
+        &lab,
+        &data.record.calibrate_on,
+        &library,
+        &options.thresholds,
+    );
+    let chi2_before = d
+        .ranking
+        .iter()
+        .find(|c| c.effect.is_none())
+        .map(|c| c.chi2)
+        .unwrap_or(f64::NAN);
+    let mut curves = Vec::new();
+    if let Some(c) = &data.curve {
+        curves.push(("lab".to_string(), super::report::normalised(c)));
+    }
+    curves.push((
+        "calibrated base (seed 1)".to_string(),
+        super::report::normalised(&runs[0].curve),
+    ));
+    let (mut after, mut chi2_after_fit, mut chi2_after_rerun) = (None, None, None);
+    let mut verify_runs = 0;
+    if let Verdict::Effect { effect, strength } = d.verdict {
+        let sample = verify(
+            &base,
+            effect,
+            strength,
+            &lab.value,
+            &programme,
+            options.seeds,
+            &runner,
+        )?;
+        verify_runs = 2 * options.seeds;
+        let r = super::residuals(
+            &lab,
+            &sample.mean,
+            &library.base.sd,
+            sample.n,
+            &data.record.calibrate_on,
+            &options.thresholds,
+        );
+        chi2_after_rerun = Some(super::chi2(&r));
+        chi2_after_fit = d
+            .ranking
+            .iter()
+            .find(|c| c.effect == Some(effect))
+            .map(|c| c.chi2);
+        after = Some(r);
+        let first = format!(
+            "verify_{}_{strength:.4}_recalibrated_s0.json",
+            effect.name()
+        );
+        if let Ok(text) = std::fs::read_to_string(dir.join("runs").join(first)) {
+            if let Ok(run) = serde_json::from_str::<ProgrammeRun>(&text) {
+                curves.push((
+                    format!("with {} (re-calibrated, seed 1)", effect.name()),
+                    super::report::normalised(&run.curve),
+                ));
+            }
+        }
+    }
+    Ok(super::report::GapReport {
+        lab: if data.record.name.is_empty() {
+            lab_path.display().to_string()
+        } else {
+            data.record.name.clone()
+        },
+        lab_file: lab_path.display().to_string(),
+        scene: scene.name.clone(),
+        seeds: options.seeds,
+        particles: runs[0].particles,
+        calibration_converged: converged,
+        calibration: calibration.clone(),
+        diagnosis: d,
+        after,
+        chi2_before,
+        chi2_after_fit,
+        chi2_after_rerun,
+        runs: calibration.len() * options.seeds + jobs.len() + verify_runs,
+        wall_s: t0.elapsed().as_secs_f64(),
+        curves,
+    })
+}
+
+/// The self-test: the library of `base` (uncalibrated: each synthetic record is matched on UCS
+/// and E by the scaling law, as every candidate is), then `tune + score` cases per class —
+/// records written to DIR/cases/NNN/ and read back blind — the thresholds chosen on the tuning
+/// cases, the scoring cases judged with them.
+pub fn run_selftest(
+    base: &Scene,
+    dir: &Path,
+    options: &GapOptions,
+    per_class: (usize, usize),
+    progress: &(dyn Fn(&str) + Sync),
+) -> Result<super::report::SelftestReport> {
+    let t0 = std::time::Instant::now();
+    let base = match options.particles {
+        Some(n) => with_particles(base, n),
+        None => base.clone(),
+    };
+    const CONFINEMENT: f64 = 0.1;
+    let programme = Programme {
+        brazilian: true,
+        confinement_ratio: Some(CONFINEMENT),
+    };
+    let runner = Runner {
+        dir: dir.to_path_buf(),
+        parallel: options.parallel,
+        progress,
+    };
+    let jobs = library_jobs(&base, &programme, options.seeds);
+    // Cases: per class, `tune` tuning cases then `score` scoring ones.
+    let mut specs = Vec::new();
+    let mut k = 0;
+    for kind in CaseKind::all() {
+        for j in 0..per_class.0 + per_class.1 {
+            let mut rng = case_rng(base.seed, k);
+            let (mut scene, strength) = kind.apply(&base, rng.random::<f64>());
+            scene.seed = case_seed(&base, k);
+            specs.push((k, kind, strength, scene.seed, j < per_class.0, scene));
+            k += 1;
+        }
+    }
+    let mut all_jobs = jobs.clone();
+    for s in &specs {
+        for j in 0..CASE_SPECIMENS {
+            let mut scene = s.5.clone();
+            scene.seed = s.3.wrapping_add(j as u64);
+            all_jobs.push((format!("case_{:03}_{j}", s.0), scene, programme));
+        }
+    }
+    let runs = runner.run_all(&all_jobs)?;
+    let library = library_from(&runs[..jobs.len()], options.seeds);
+    let mut cases = Vec::new();
+    for (spec, run) in specs.iter().zip(runs[jobs.len()..].chunks(CASE_SPECIMENS)) {
+        let case_dir = dir.join("cases").join(format!("{:03}", spec.0));
+        std::fs::create_dir_all(&case_dir)?;
+        let mut rng = case_rng(base.seed ^ 0xA5A5, spec.0);
+        let (record, curve) = synthetic_record(run, CONFINEMENT, &mut rng);
+        std::fs::write(case_dir.join("curve.csv"), lab::curve_csv(&curve))?;
+        let cracks: Vec<MapCrack> = run.iter().flat_map(|r| r.cracks.iter().copied()).collect();
+        std::fs::write(case_dir.join("cracks.csv"), lab::crack_map_csv(&cracks))?;
+        std::fs::write(case_dir.join("lab.ron"), record.to_ron_string())?;
+        // The truth, kept apart from the record the diagnosis reads.
+        crate::output::write_json(
+            &case_dir.join("truth.json"),
+            &serde_json::json!({"kind": spec.1.label(), "strength": spec.2, "seed": spec.3}),
+        )?;
+        let data = LabData::read(&case_dir.join("lab.ron"))?;
+        cases.push((spec.0, spec.1, spec.2, spec.3, spec.4, data));
+    }
+    let (thresholds, tuning_accuracy) = tune(&cases, &library);
+    let results = diagnose_cases(&cases, &library, &thresholds);
+    Ok(super::report::SelftestReport::new(
+        results,
+        thresholds,
+        tuning_accuracy,
+        runs[0].particles,
+        options.seeds,
+        jobs.len(),
+        t0.elapsed().as_secs_f64(),
+    ))
+}

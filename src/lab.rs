@@ -1,0 +1,449 @@
+//! What a laboratory measured on a rock: the record `rockdem gap` compares a simulation with.
+//!
+//! A lab record is a RON file (`assets/lab/heishan.ron` is the example, documented field by
+//! field): any subset of scalar results, each a value with an optional standard deviation,
+//! strengths at confining stresses, and optionally the UCS test's stress–strain curve and its
+//! crack map as CSV files beside the record. A missing standard deviation takes the default of
+//! `default_sd`, chosen as the typical scatter of one rock's specimens (ISRM suggested methods
+//! and the granite literature): UCS 5 %, E 8 %, ν 0.03, tensile strength 10 %, CI and CD 10 %,
+//! AE-peak stress 8 %, confined peak strength 6 %; curve stages 0.03 in normalised strain.
+//!
+//! Parsing takes the text and the file's name so that errors say where they are; reading the
+//! files is the caller's business (the CSV texts are parsed here too).
+
+use crate::scene::SceneError;
+use serde::{Deserialize, Serialize};
+
+/// The record version this build reads.
+pub const LAB_VERSION: u32 = 1;
+
+/// One measured value.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Measured {
+    pub value: f64,
+    /// Standard deviation, same unit as the value. Default: the observable's default.
+    #[serde(default)]
+    pub sd: Option<f64>,
+}
+
+/// A peak strength at a confining stress (biaxial or triaxial test).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Confined {
+    /// Confining stress σ3, MPa.
+    pub sigma3_mpa: f64,
+    /// Peak axial stress σ1, MPa.
+    pub peak_mpa: Measured,
+}
+
+/// Everything a laboratory measured on one rock.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LabRecord {
+    /// Must be 1.
+    pub version: u32,
+    /// The rock, for the report. Default: empty.
+    #[serde(default)]
+    pub name: String,
+    /// Where the numbers come from. Default: empty.
+    #[serde(default)]
+    pub source: String,
+    /// How many specimens each scalar value is the mean of (its `sd` is then the spread of one
+    /// specimen, as a lab reports it); the crack map holds the cracks of all of them, the curve
+    /// is one specimen's. Default 1.
+    #[serde(default = "LabRecord::default_specimens")]
+    pub specimens: usize,
+    /// Uniaxial compressive strength, MPa.
+    #[serde(default)]
+    pub ucs_mpa: Option<Measured>,
+    /// Young's modulus (tangent at 50 % UCS), GPa.
+    #[serde(default)]
+    pub young_gpa: Option<Measured>,
+    /// Poisson's ratio (over the same window).
+    #[serde(default)]
+    pub poisson: Option<Measured>,
+    /// Tensile strength (Brazilian, 2F/(πDt)), MPa.
+    #[serde(default)]
+    pub tensile_mpa: Option<Measured>,
+    /// Crack-initiation stress, MPa.
+    #[serde(default)]
+    pub ci_mpa: Option<Measured>,
+    /// Crack-damage stress (reversal of the volumetric strain), MPa.
+    #[serde(default)]
+    pub cd_mpa: Option<Measured>,
+    /// Axial stress at the pre-peak maximum of the AE rate, MPa.
+    #[serde(default)]
+    pub ae_peak_stress_mpa: Option<Measured>,
+    /// Peak strengths at confining stresses.
+    #[serde(default)]
+    pub confined: Vec<Confined>,
+    /// The UCS test's curve: a CSV file (path relative to the record) with columns
+    /// `axial_strain` (fraction, compression positive) and `stress_mpa`. Default None.
+    #[serde(default)]
+    pub curve: Option<String>,
+    /// The UCS specimens' crack map (all `specimens` of them): a CSV file with columns `x`, `y`
+    /// (position as a fraction of the specimen's width and height, from its lower left corner),
+    /// `angle_deg` and `kind` (`tensile` or `shear`). Default None.
+    #[serde(default)]
+    pub crack_map: Option<String>,
+    /// The observables the model is calibrated on (the rest are held out and judged). Default
+    /// `["ucs_mpa", "young_gpa"]`.
+    #[serde(default = "LabRecord::default_calibration")]
+    pub calibrate_on: Vec<String>,
+}
+
+impl LabRecord {
+    fn default_specimens() -> usize {
+        1
+    }
+
+    fn default_calibration() -> Vec<String> {
+        vec!["ucs_mpa".into(), "young_gpa".into()]
+    }
+
+    /// Parses and checks a record; `file` names it in errors.
+    pub fn from_ron_str(text: &str, file: &str) -> Result<LabRecord, SceneError> {
+        let record: LabRecord = ron::from_str(text).map_err(|e| SceneError::Parse {
+            file: file.to_string(),
+            line: e.span.start.line,
+            col: e.span.start.col,
+            message: e.code.to_string(),
+        })?;
+        record.validate(file)?;
+        Ok(record)
+    }
+
+    pub fn to_ron_string(&self) -> String {
+        let config = ron::ser::PrettyConfig::new().struct_names(true);
+        ron::ser::to_string_pretty(self, config).expect("a record always serialises")
+    }
+
+    fn validate(&self, file: &str) -> Result<(), SceneError> {
+        let bad = |field: &str, value: String, message: &str| {
+            Err(SceneError::Invalid {
+                file: file.to_string(),
+                field: field.to_string(),
+                value,
+                message: message.to_string(),
+            })
+        };
+        if self.version != LAB_VERSION {
+            return bad(
+                "version",
+                self.version.to_string(),
+                "this build reads lab record version 1",
+            );
+        }
+        if self.specimens == 0 {
+            return bad("specimens", "0".into(), "must be at least 1");
+        }
+        let scalars = [
+            ("ucs_mpa", self.ucs_mpa),
+            ("young_gpa", self.young_gpa),
+            ("poisson", self.poisson),
+            ("tensile_mpa", self.tensile_mpa),
+            ("ci_mpa", self.ci_mpa),
+            ("cd_mpa", self.cd_mpa),
+            ("ae_peak_stress_mpa", self.ae_peak_stress_mpa),
+        ];
+        for (name, m) in scalars {
+            let Some(m) = m else { continue };
+            let ok = if name == "poisson" {
+                m.value.is_finite() && m.value > -1.0 && m.value < 1.0
+            } else {
+                m.value.is_finite() && m.value > 0.0
+            };
+            if !ok {
+                return bad(
+                    &format!("{name}.value"),
+                    format!("{}", m.value),
+                    if name == "poisson" {
+                        "must lie in (-1, 1)"
+                    } else {
+                        "must be a positive number"
+                    },
+                );
+            }
+            if let Some(sd) = m.sd {
+                if !(sd.is_finite() && sd > 0.0) {
+                    return bad(&format!("{name}.sd"), format!("{sd}"), "must be positive");
+                }
+            }
+        }
+        for (k, c) in self.confined.iter().enumerate() {
+            if !(c.sigma3_mpa.is_finite() && c.sigma3_mpa > 0.0) {
+                return bad(
+                    &format!("confined[{k}].sigma3_mpa"),
+                    format!("{}", c.sigma3_mpa),
+                    "must be a positive number",
+                );
+            }
+            if !(c.peak_mpa.value.is_finite() && c.peak_mpa.value > c.sigma3_mpa) {
+                return bad(
+                    &format!("confined[{k}].peak_mpa.value"),
+                    format!("{}", c.peak_mpa.value),
+                    "must exceed the confining stress",
+                );
+            }
+        }
+        if self.ucs_mpa.is_none() && (self.tensile_mpa.is_some() || !self.confined.is_empty()) {
+            return bad(
+                "ucs_mpa",
+                "None".into(),
+                "tensile and confined strengths are judged relative to the UCS: give it",
+            );
+        }
+        for (k, name) in self.calibrate_on.iter().enumerate() {
+            if !["ucs_mpa", "young_gpa"].contains(&name.as_str()) {
+                return bad(
+                    &format!("calibrate_on[{k}]"),
+                    format!("{name:?}"),
+                    "the model calibrates its stiffness on `young_gpa` and its strength on `ucs_mpa`; those are the choices",
+                );
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The default standard deviation of an observable, relative to its value (`relative: true`)
+/// or absolute.
+pub fn default_sd(observable: &str) -> (f64, bool) {
+    match observable {
+        "ucs_mpa" => (0.05, true),
+        "young_gpa" => (0.08, true),
+        "poisson" => (0.03, false),
+        "tensile_mpa" => (0.10, true),
+        "ci_mpa" | "cd_mpa" => (0.10, true),
+        "ae_peak_stress_mpa" => (0.08, true),
+        "confined_peak_mpa" => (0.06, true),
+        _ => (0.03, false),
+    }
+}
+
+/// The standard deviation of `m` for `observable`: its own, or the default.
+pub fn sd_of(m: &Measured, observable: &str) -> f64 {
+    m.sd.unwrap_or_else(|| {
+        let (v, relative) = default_sd(observable);
+        if relative {
+            v * m.value.abs()
+        } else {
+            v
+        }
+    })
+}
+
+/// A problem in a CSV file beside the record.
+#[derive(Debug, thiserror::Error, PartialEq)]
+#[error("{file}:{line}: {message}")]
+pub struct CsvError {
+    pub file: String,
+    pub line: usize,
+    pub message: String,
+}
+
+/// Reads a curve CSV (`axial_strain`, `stress_mpa`; header first, other columns ignored) into
+/// (strain, stress in Pa) points.
+pub fn parse_curve(text: &str, file: &str) -> Result<Vec<(f64, f64)>, CsvError> {
+    let rows = parse_columns(text, file, &["axial_strain", "stress_mpa"])?;
+    if rows.len() < 10 {
+        return Err(CsvError {
+            file: file.into(),
+            line: rows.len() + 1,
+            message: format!("a curve needs at least 10 points, found {}", rows.len()),
+        });
+    }
+    Ok(rows.into_iter().map(|r| (r[0], r[1] * 1e6)).collect())
+}
+
+/// A crack of a crack map: position as fractions of the specimen box, angle, and whether it is
+/// tensile.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct MapCrack {
+    pub x: f64,
+    pub y: f64,
+    pub angle_deg: f64,
+    pub tensile: bool,
+}
+
+/// Reads a crack-map CSV (`x`, `y`, `angle_deg`, `kind`).
+pub fn parse_crack_map(text: &str, file: &str) -> Result<Vec<MapCrack>, CsvError> {
+    let mut reader = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .from_reader(text.as_bytes());
+    let header = reader.headers().map_err(|e| CsvError {
+        file: file.into(),
+        line: 1,
+        message: e.to_string(),
+    })?;
+    let find = |name: &str| {
+        header.iter().position(|h| h == name).ok_or(CsvError {
+            file: file.into(),
+            line: 1,
+            message: format!("no column `{name}` (columns: x, y, angle_deg, kind)"),
+        })
+    };
+    let (cx, cy, ca, ck) = (find("x")?, find("y")?, find("angle_deg")?, find("kind")?);
+    let mut out = Vec::new();
+    for (k, rec) in reader.records().enumerate() {
+        let line = k + 2;
+        let rec = rec.map_err(|e| CsvError {
+            file: file.into(),
+            line,
+            message: e.to_string(),
+        })?;
+        let num = |c: usize, name: &str| -> Result<f64, CsvError> {
+            rec.get(c)
+                .and_then(|v| v.parse::<f64>().ok())
+                .filter(|v| v.is_finite())
+                .ok_or(CsvError {
+                    file: file.into(),
+                    line,
+                    message: format!("field `{name}` is not a number"),
+                })
+        };
+        let kind = rec.get(ck).unwrap_or("");
+        let tensile = match kind {
+            "tensile" => true,
+            "shear" => false,
+            other => {
+                return Err(CsvError {
+                    file: file.into(),
+                    line,
+                    message: format!("field `kind` = {other:?}: must be `tensile` or `shear`"),
+                })
+            }
+        };
+        out.push(MapCrack {
+            x: num(cx, "x")?,
+            y: num(cy, "y")?,
+            angle_deg: num(ca, "angle_deg")?,
+            tensile,
+        });
+    }
+    Ok(out)
+}
+
+fn parse_columns(text: &str, file: &str, names: &[&str]) -> Result<Vec<Vec<f64>>, CsvError> {
+    let mut reader = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .from_reader(text.as_bytes());
+    let header = reader.headers().map_err(|e| CsvError {
+        file: file.into(),
+        line: 1,
+        message: e.to_string(),
+    })?;
+    let mut cols = Vec::new();
+    for name in names {
+        cols.push(header.iter().position(|h| h == *name).ok_or(CsvError {
+            file: file.into(),
+            line: 1,
+            message: format!("no column `{name}` (needed: {})", names.join(", ")),
+        })?);
+    }
+    let mut rows = Vec::new();
+    for (k, rec) in reader.records().enumerate() {
+        let line = k + 2;
+        let rec = rec.map_err(|e| CsvError {
+            file: file.into(),
+            line,
+            message: e.to_string(),
+        })?;
+        let mut row = Vec::new();
+        for (c, name) in cols.iter().zip(names) {
+            let v = rec
+                .get(*c)
+                .and_then(|v| v.parse::<f64>().ok())
+                .filter(|v| v.is_finite())
+                .ok_or(CsvError {
+                    file: file.into(),
+                    line,
+                    message: format!("field `{name}` is not a number"),
+                })?;
+            row.push(v);
+        }
+        rows.push(row);
+    }
+    Ok(rows)
+}
+
+/// Writes a curve CSV that `parse_curve` reads.
+pub fn curve_csv(points: &[(f64, f64)]) -> String {
+    let mut s = String::from("axial_strain,stress_mpa\n");
+    for (e, sigma) in points {
+        s.push_str(&format!("{e:.8e},{:.6}\n", sigma / 1e6));
+    }
+    s
+}
+
+/// Writes a crack-map CSV that `parse_crack_map` reads.
+pub fn crack_map_csv(cracks: &[MapCrack]) -> String {
+    let mut s = String::from("x,y,angle_deg,kind\n");
+    for c in cracks {
+        s.push_str(&format!(
+            "{:.5},{:.5},{:.2},{}\n",
+            c.x,
+            c.y,
+            c.angle_deg,
+            if c.tensile { "tensile" } else { "shear" }
+        ));
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_record_with_defaults_parses_and_takes_default_uncertainties() {
+        let r = LabRecord::from_ron_str(
+            "LabRecord(version: 1, ucs_mpa: Some((value: 132.3)), young_gpa: Some((value: 12.0, sd: Some(0.5))))",
+            "t.ron",
+        )
+        .unwrap();
+        assert_eq!(r.calibrate_on, vec!["ucs_mpa", "young_gpa"]);
+        assert!((sd_of(&r.ucs_mpa.unwrap(), "ucs_mpa") - 0.05 * 132.3).abs() < 1e-12);
+        assert_eq!(sd_of(&r.young_gpa.unwrap(), "young_gpa"), 0.5);
+    }
+
+    #[test]
+    fn bad_records_name_the_file_and_the_field() {
+        let e = LabRecord::from_ron_str(
+            "LabRecord(version: 1, ucs_mpa: Some((value: -3.0)))",
+            "lab.ron",
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("lab.ron") && e.to_string().contains("ucs_mpa.value"));
+        let e =
+            LabRecord::from_ron_str("LabRecord(version: 1, usc_mpa: None)", "lab.ron").unwrap_err();
+        assert!(matches!(e, SceneError::Parse { line: 1, .. }), "{e}");
+        let e = LabRecord::from_ron_str(
+            "LabRecord(version: 1, tensile_mpa: Some((value: 9.0)))",
+            "lab.ron",
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("ucs_mpa"), "{e}");
+    }
+
+    #[test]
+    fn curves_and_crack_maps_round_trip_and_bad_rows_are_named() {
+        let pts: Vec<(f64, f64)> = (0..20).map(|k| (k as f64 * 1e-4, k as f64 * 1e6)).collect();
+        let back = parse_curve(&curve_csv(&pts), "c.csv").unwrap();
+        assert_eq!(back.len(), 20);
+        assert!((back[7].1 - 7e6).abs() < 1e-3 && (back[7].0 - 7e-4).abs() < 1e-15);
+        let e = parse_curve("axial_strain,stress_mpa\n0.1,abc\n", "c.csv").unwrap_err();
+        assert_eq!((e.line, e.file.as_str()), (2, "c.csv"));
+        assert!(e.message.contains("stress_mpa"));
+        let map = vec![MapCrack {
+            x: 0.5,
+            y: 0.25,
+            angle_deg: 80.0,
+            tensile: true,
+        }];
+        assert_eq!(parse_crack_map(&crack_map_csv(&map), "m.csv").unwrap(), map);
+        let e = parse_crack_map("x,y,angle_deg,kind\n0.1,0.2,3,mode1\n", "m.csv").unwrap_err();
+        assert!(e.message.contains("kind") && e.line == 2);
+    }
+}

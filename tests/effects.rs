@@ -1,0 +1,134 @@
+//! The effect library of `rockdem gap`: each switch does what its physics says, on a real
+//! specimen, and leaves everything else as it was.
+
+use rockdem::bonds::bond_section;
+use rockdem::scene::{Clusters, Microcracks, Scene};
+use rockdem::specimen::build;
+
+fn small() -> Scene {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/scenes/small_ucs.ron"
+    ))
+    .unwrap();
+    Scene::from_ron_str(&text, "small_ucs.ron").unwrap()
+}
+
+/// Per bond, its normal strength as a stress (force over the bond section), Pa.
+fn normal_strengths(s: &rockdem::specimen::Specimen) -> Vec<f64> {
+    let p = &s.model.particles;
+    s.model
+        .contacts
+        .iter()
+        .filter_map(|c| {
+            let b = c.bond?;
+            let a = bond_section(p.radius[c.i as usize], p.radius[c.j as usize], p.thickness);
+            Some(b.normal_strength_n / a)
+        })
+        .collect()
+}
+
+/// Microcracks: the asked fraction of the bonds is gone (within 4 binomial standard errors),
+/// each such contact has an open gap of at least closure_strain·(R1 + R2), and the packing is
+/// the base's.
+#[test]
+fn microcracks_open_the_asked_fraction_of_grain_contacts() {
+    let base = small();
+    let (b, _) = build(&base, &mut |_| {});
+    let mut with = base.clone();
+    with.effects.microcracks = Some(Microcracks {
+        fraction: 0.1,
+        closure_strain: 1e-3,
+    });
+    let (m, _) = build(&with, &mut |_| {});
+    let removed = b.bonds - m.bonds;
+    let f = removed as f64 / b.bonds as f64;
+    let se = (0.1 * 0.9 / b.bonds as f64).sqrt();
+    assert!((f - 0.1).abs() < 4.0 * se, "fraction {f} of {}", b.bonds);
+    let p = &m.model.particles;
+    let gapped: Vec<_> = m.model.contacts.iter().filter(|c| c.gap > 0.0).collect();
+    assert_eq!(gapped.len(), removed);
+    for c in gapped {
+        assert!(c.bond.is_none());
+        let r = p.radius[c.i as usize] + p.radius[c.j as usize];
+        assert!(c.gap >= 1e-3 * r * (1.0 - 1e-12));
+    }
+    // The same packing: the effect draws from a stream of its own.
+    assert_eq!(b.model.particles.radius, m.model.particles.radius);
+}
+
+/// Weibull bonds: the strengths keep the scene's mean and take the Weibull modulus's spread
+/// (m = 3: coefficient of variation 0.363), instead of the normal's 25 %. Tolerance: a few
+/// hundred bonds give the mean to ~2 % and the CV to ~0.02 (standard errors), so 4 of them.
+#[test]
+fn weibull_bonds_have_the_mean_and_the_spread_of_their_modulus() {
+    let mut scene = small();
+    scene.effects.weibull_modulus = Some(3.0);
+    let (s, _) = build(&scene, &mut |_| {});
+    let v = normal_strengths(&s);
+    let n = v.len() as f64;
+    let mean = v.iter().sum::<f64>() / n;
+    let sd = (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+    let cv = sd / mean;
+    assert!(
+        (mean / 100e6 - 1.0).abs() < 4.0 * 0.363 / n.sqrt(),
+        "mean {mean}"
+    );
+    assert!(
+        (cv - 0.363).abs() < 4.0 * 0.363 / (2.0 * n).sqrt(),
+        "cv {cv} over {n}"
+    );
+}
+
+/// Grain clusters: the bonds inside a cluster are exactly the base's × the factor, the others
+/// untouched; clusters hold a few disks each.
+#[test]
+fn clusters_strengthen_the_bonds_inside_them_only() {
+    let base = small();
+    let (b, _) = build(&base, &mut |_| {});
+    let mut with = base.clone();
+    with.effects.clusters = Some(Clusters {
+        radius_over_r_min: 3.0,
+        strength_factor: 5.0,
+    });
+    let (c, _) = build(&with, &mut |_| {});
+    let (mut same, mut stronger) = (0, 0);
+    for (x, y) in b.model.contacts.iter().zip(&c.model.contacts) {
+        let (Some(bx), Some(by)) = (x.bond, y.bond) else {
+            continue;
+        };
+        let r = by.normal_strength_n / bx.normal_strength_n;
+        if (r - 1.0).abs() < 1e-12 {
+            same += 1;
+        } else {
+            assert!((r - 5.0).abs() < 1e-9, "ratio {r}");
+            assert!((by.shear_strength_n / bx.shear_strength_n - 5.0).abs() < 1e-9);
+            stronger += 1;
+        }
+    }
+    assert!(
+        stronger > 0 && same > 0,
+        "{stronger} inside, {same} between clusters"
+    );
+    // A 3 Rmin cluster holds a handful of disks: more bonds between clusters than inside few.
+    assert!(stronger as f64 / (stronger + same) as f64 > 0.1);
+}
+
+/// Bad effect values are refused with the field named.
+#[test]
+fn bad_effect_values_name_the_field() {
+    let e = Scene::from_ron_str(
+        "Scene(version: 1, effects: (microcracks: Some((fraction: 1.5))))",
+        "e.ron",
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("effects.microcracks.fraction"), "{e}");
+    let e = Scene::from_ron_str(
+        "Scene(version: 1, effects: (weibull_modulus: Some(0.5)))",
+        "e.ron",
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("effects.weibull_modulus"), "{e}");
+}

@@ -1,0 +1,184 @@
+//! `rockdem gap` as a user meets it: bad lab records, a small diagnosis end to end, and the
+//! reduced self-test (the CI one) with its blind cases.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn rockdem() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_rockdem"))
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("rockdem-gap-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+#[test]
+fn bad_lab_records_fail_with_status_2_and_the_place() {
+    let work = scratch("bad");
+    let cases = [
+        (
+            "LabRecord(version: 1, ucs_mpa: Some((value: 132.3)),\n  young_gpa: Some((valeu: 12.0)))",
+            vec!["lab.ron:2:", "valeu"],
+        ),
+        (
+            "LabRecord(version: 1, ucs_mpa: Some((value: 132.3)), poisson: Some((value: 1.4)))",
+            vec!["lab.ron", "poisson.value", "(-1, 1)"],
+        ),
+        (
+            "LabRecord(version: 1, ucs_mpa: Some((value: 132.3)), curve: Some(\"missing.csv\"))",
+            vec!["missing.csv"],
+        ),
+    ];
+    for (text, expected) in cases {
+        let lab = work.join("lab.ron");
+        std::fs::write(&lab, text).unwrap();
+        let out = work.join("out");
+        let r = rockdem()
+            .args(["--quiet", "gap", "--lab"])
+            .arg(&lab)
+            .arg("--scene")
+            .arg(root().join("tests/scenes/small_ucs.ron"))
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(2), "{stderr}");
+        for e in expected {
+            assert!(stderr.contains(e), "`{e}` not in: {stderr}");
+        }
+        assert!(!out.join("gap.json").exists());
+    }
+    // A bad row in the curve names its file and line.
+    std::fs::write(
+        work.join("curve.csv"),
+        "axial_strain,stress_mpa\n0.0,0.0\n0.001,twelve\n",
+    )
+    .unwrap();
+    std::fs::write(
+        work.join("lab.ron"),
+        "LabRecord(version: 1, ucs_mpa: Some((value: 132.3)), curve: Some(\"curve.csv\"))",
+    )
+    .unwrap();
+    let r = rockdem()
+        .args(["--quiet", "gap", "--lab"])
+        .arg(work.join("lab.ron"))
+        .arg("--scene")
+        .arg(root().join("tests/scenes/small_ucs.ron"))
+        .arg("--out")
+        .arg(work.join("out"))
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("curve.csv:3") && stderr.contains("stress_mpa"),
+        "{stderr}"
+    );
+}
+
+/// The shipped Heishan record against a small specimen: calibration, library, diagnosis and
+/// the report, end to end; a second call reuses every cached run.
+#[test]
+fn a_small_diagnosis_of_the_heishan_record_writes_its_report_and_resumes() {
+    let out = scratch("heishan");
+    let run = || {
+        rockdem()
+            .args(["--quiet", "gap", "--lab"])
+            .arg(root().join("assets/lab/heishan.ron"))
+            .arg("--scene")
+            .arg(root().join("tests/scenes/small_ucs.ron"))
+            .arg("--out")
+            .arg(&out)
+            .args(["--particles", "250", "--seeds", "2"])
+            .output()
+            .unwrap()
+    };
+    let t = std::time::Instant::now();
+    let r = run();
+    let first = t.elapsed();
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let stdout = String::from_utf8_lossy(&r.stdout);
+    assert!(stdout.contains("verdict:"), "{stdout}");
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("gap.json")).unwrap()).unwrap();
+    let before = report["diagnosis"]["before"].as_array().unwrap();
+    // The record has UCS, E (calibrated on) and the AE-peak stress (held out).
+    let names: Vec<&str> = before
+        .iter()
+        .map(|r| r["observable"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        names,
+        ["ucs_mpa", "young_gpa", "ae_peak_ratio"],
+        "{names:?}"
+    );
+    assert_eq!(report["diagnosis"]["held_out"], 1);
+    // Every effect and the base are ranked.
+    assert_eq!(report["diagnosis"]["ranking"].as_array().unwrap().len(), 7);
+    let md = std::fs::read_to_string(out.join("gap.md")).unwrap();
+    assert!(md.starts_with("# Sim-to-real gap: Heishan granite"), "{md}");
+    assert!(md.contains("**Verdict: "));
+    for f in ["residuals.png", "ranking.png", "curves.png"] {
+        assert!(out.join(f).exists(), "{f}");
+    }
+    let t = std::time::Instant::now();
+    let again = run();
+    assert!(again.status.success());
+    // Cached: no programme is run again (a tenth of the first call is generous).
+    assert!(t.elapsed() < first / 10 + std::time::Duration::from_secs(2));
+}
+
+/// The reduced self-test: every class has its blind cases, records are on disk apart from
+/// their truth, the tuning and scoring cases are disjoint, and the report's figures agree
+/// with its cases.
+#[test]
+fn the_reduced_selftest_scores_blind_cases() {
+    let out = scratch("selftest");
+    let r = rockdem()
+        .args(["--quiet", "gap", "selftest", "--quick", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("selftest.json")).unwrap()).unwrap();
+    let cases = report["cases"].as_array().unwrap();
+    assert_eq!(cases.len(), 9 * 3);
+    let scoring: Vec<_> = cases.iter().filter(|c| c["tuning"] == false).collect();
+    assert_eq!(scoring.len(), 18);
+    assert_eq!(report["scoring_cases"], 18);
+    let correct = scoring.iter().filter(|c| c["correct"] == true).count();
+    let top1 = report["top1_accuracy"].as_f64().unwrap();
+    assert!((top1 - correct as f64 / 18.0).abs() < 1e-12);
+    for c in cases {
+        let dir = out
+            .join("cases")
+            .join(format!("{:03}", c["case"].as_u64().unwrap()));
+        let record = std::fs::read_to_string(dir.join("lab.ron")).unwrap();
+        // The record says nothing of how it was made.
+        for word in [
+            "microcrack",
+            "weibull",
+            "cluster",
+            "friction",
+            "rate",
+            "resolution",
+            "truth",
+        ] {
+            assert!(!record.to_lowercase().contains(word), "{word} in {record}");
+        }
+        assert!(dir.join("truth.json").exists() && dir.join("curve.csv").exists());
+    }
+    // Better than chance over 9 classes by a wide margin (chance: 11 %).
+    assert!(top1 >= 0.4, "top-1 {top1}");
+    let md = std::fs::read_to_string(out.join("selftest.md")).unwrap();
+    assert!(md.contains("Confusion matrix"));
+}
