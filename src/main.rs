@@ -249,6 +249,10 @@ enum GapAction {
         /// Base scene (default: the built-in Heishan granite of Table 1).
         #[arg(long)]
         scene: Option<PathBuf>,
+        /// Seed of the self-test (library packings, cases, noise): another seed is a fresh set
+        /// of blind cases. Default: the scene's.
+        #[arg(long)]
+        seed: Option<u64>,
         #[command(flatten)]
         options: GapArgs,
     },
@@ -519,9 +523,11 @@ fn main() {
                 out,
                 quick,
                 scene,
+                seed,
                 options,
             }) => cmd_gap_selftest(
                 scene.as_deref(),
+                *seed,
                 out,
                 &options.options(*quick),
                 *quick,
@@ -1949,16 +1955,20 @@ fn cmd_gap(
 
 fn cmd_gap_selftest(
     scene: Option<&Path>,
+    seed: Option<u64>,
     dir: &Path,
     options: &rockdem::gap::study::GapOptions,
     quick: bool,
     quiet: bool,
 ) -> Result<()> {
-    let base = match scene {
+    let mut base = match scene {
         Some(p) => load_scene(p)?,
         None => Scene::from_ron_str("Scene(version: 1, name: \"heishan (Table 1)\")", "built-in")
             .expect("the built-in scene is valid"),
     };
+    if let Some(s) = seed {
+        base.seed = s;
+    }
     let per_class = if quick { (1, 2) } else { (2, 3) };
     let classes = rockdem::gap::study::CaseKind::all().len();
     let total = options.seeds * 19

@@ -790,13 +790,16 @@ mod tests {
         }
         // Post-peak: 70 % reached after 15 rows of 1e-4 strain: 15e-4 · E / UCS = 0.15.
         assert!((st[4] - 0.15).abs() < 0.011, "{st:?}");
-        // A toe: an extra 0.1 % strain taken up below 10 % of the peak.
+        // A toe: an extra 0.1 % strain taken up as 1e-3·(1 − e^(−σ/5 MPa)). Between 2 % and 30 %
+        // of the 100 MPa peak it adds 1e-3·(e^(−0.4) − e^(−6)) of strain, ×E/UCS = 100 in
+        // normalised strain: 0.0668 (rows are 1 MPa apart: interpolation within 0.003).
         let toe: Vec<(f64, f64)> = line
             .iter()
             .map(|&(s, sigma)| (s + 1e-3 * (1.0 - (-sigma / 5e6).exp()), sigma))
             .collect();
         let st = curve_stages(&toe).unwrap();
-        assert!((st[0] - 0.1).abs() < 0.01, "{st:?}");
+        let exact = 100.0 * 1e-3 * ((-0.4f64).exp() - (-6.0f64).exp());
+        assert!((st[0] - exact).abs() < 0.003, "{st:?} against {exact}");
         assert!(st[1].abs() < 0.01 && st[2].abs() < 0.01, "{st:?}");
     }
 

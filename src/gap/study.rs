@@ -16,7 +16,6 @@ use anyhow::{Context, Result};
 use rand::{Rng, SeedableRng};
 use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// How the diagnosis runs the model.
@@ -227,26 +226,31 @@ pub fn library_from(runs: &[ProgrammeRun], seeds: usize) -> Library {
             k += seeds;
         }
     }
-    // One noise level per observable for every candidate: the seed-to-seed variance pooled
-    // over the base and all entries (19 configurations × (seeds − 1) degrees of freedom),
-    // far steadier than the few seeds of one configuration give.
+    // One noise level per observable for every candidate, from the seed-to-seed variances of
+    // all 19 configurations: their median, over the median of a sample variance's distribution
+    // (σ²·χ²(s−1)/(s−1): for s = 3 seeds the median is σ²·ln 2). The median, not the mean,
+    // because strong effects (Weibull m = 2, the coarsest resolution) widen the spread of their
+    // own configuration and would inflate everyone's noise.
     let mut pooled = Observables::new();
-    let mut dof = BTreeMap::<String, f64>::new();
-    for (name, _) in base.mean.iter() {
-        let mut add = |s: &Sample| {
-            if let Some(sd) = s.sd.get(name) {
-                let d = s.n.saturating_sub(1) as f64;
-                *pooled.entry(name.clone()).or_insert(0.0) += d * sd * sd;
-                *dof.entry(name.clone()).or_insert(0.0) += d;
-            }
-        };
-        add(&base);
-        for e in &entries {
-            add(&e.2);
+    let d = seeds.saturating_sub(1).max(1) as f64;
+    // Median of χ²(d)/d (Wilson–Hilferty), the factor between a typical sample variance and σ².
+    let median_factor = (1.0 - 2.0 / (9.0 * d)).powi(3);
+    for name in base.mean.keys() {
+        let mut v: Vec<f64> = std::iter::once(&base)
+            .chain(entries.iter().map(|e| &e.2))
+            .filter_map(|s| s.sd.get(name))
+            .map(|sd| sd * sd)
+            .collect();
+        if v.is_empty() {
+            continue;
         }
-    }
-    for (name, v) in pooled.iter_mut() {
-        *v = (*v / dof[name].max(1.0)).sqrt();
+        v.sort_by(f64::total_cmp);
+        let median = if v.len() % 2 == 1 {
+            v[v.len() / 2]
+        } else {
+            0.5 * (v[v.len() / 2 - 1] + v[v.len() / 2])
+        };
+        pooled.insert(name.clone(), (median / median_factor).sqrt());
     }
     let mut base = base;
     base.sd = pooled.clone();
