@@ -658,7 +658,9 @@ pub fn diagnose(
         m
     };
     let base = &library.base;
-    let mut before = residuals(lab, &on_lab(&base.mean), &base.sd, base.n, calibrated, t);
+    // The base as it is: its calibration rows show how close the calibration came (they are
+    // not judged); every other row is the same with or without `on_lab`.
+    let mut before = residuals(lab, &base.mean, &base.sd, base.n, calibrated, t);
     // Structural or tuning: the knobs may move within ±2 sd of the lab's E and UCS.
     let span = |name: &str| {
         lab.value

@@ -6,6 +6,7 @@ use super::study::{CaseKind, CaseResult};
 use super::{Diagnosis, Residual, Thresholds, Verdict};
 use crate::plot::{err, register_font};
 use anyhow::Result;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -129,7 +130,7 @@ pub fn write_gap(dir: &Path, r: &GapReport) -> Result<()> {
     writeln!(md, "## Where: residuals of the calibrated base model\n")?;
     writeln!(
         md,
-        "z = (model − lab)/√(σ_lab² + σ_model²·(1 + 1/n)), n = {} seeds; beyond noise when |z| > {}. \"Structural\": moving the calibration knobs within ±2 sd of the lab's UCS and E cannot remove it.\n",
+        "z = (model − lab)/√((σ_lab² + σ_model²)/m + σ_model²/n): σ_lab the lab's per-specimen sd, m the specimens its value averages, σ_model the model's seed-to-seed spread, n = {} seeds. Beyond noise when |z| > {}. \"Structural\": moving the calibration knobs within ±2 sd of the lab's UCS and E cannot remove it. The calibration rows show how close the calibrated model came.\n",
         r.seeds, d.thresholds.z_significant
     )?;
     writeln!(
@@ -263,18 +264,12 @@ fn residuals_png(path: &Path, r: &GapReport) -> Result<()> {
     chart
         .configure_mesh()
         .disable_y_mesh()
-        .y_labels(n)
-        .y_label_formatter(&|y| {
-            let k = (*y - 0.5).round() as usize;
-            labels
-                .get(n - 1 - k.min(n - 1))
-                .cloned()
-                .unwrap_or_default()
-        })
+        .y_labels(0)
         .x_desc("z")
         .label_style(("sans-serif", 13))
         .draw()
         .map_err(err)?;
+    row_labels(&root, &chart, -zmax, &labels)?;
     let grey = RGBColor(150, 150, 150);
     let blue = RGBColor(40, 90, 170);
     for (k, x) in rows.iter().enumerate() {
@@ -315,6 +310,28 @@ fn residuals_png(path: &Path, r: &GapReport) -> Result<()> {
     Ok(())
 }
 
+/// Row labels left of the plot, one per unit row from the top (row k spans y ∈ [n−1−k, n−k]).
+fn row_labels<DB: DrawingBackend>(
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    chart: &ChartContext<DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    x_left: f64,
+    labels: &[String],
+) -> Result<()> {
+    use plotters::style::text_anchor::{HPos, Pos, VPos};
+    let n = labels.len();
+    for (k, label) in labels.iter().enumerate() {
+        let (px, py) = chart.backend_coord(&(x_left, (n - 1 - k) as f64 + 0.5));
+        root.draw(&Text::new(
+            label.clone(),
+            (px - 8, py),
+            TextStyle::from(("sans-serif", 13).into_font())
+                .pos(Pos::new(HPos::Right, VPos::Center)),
+        ))
+        .map_err(err)?;
+    }
+    Ok(())
+}
+
 fn ranking_png(path: &Path, d: &Diagnosis) -> Result<()> {
     register_font();
     let n = d.ranking.len().max(1);
@@ -342,18 +359,12 @@ fn ranking_png(path: &Path, d: &Diagnosis) -> Result<()> {
     chart
         .configure_mesh()
         .disable_y_mesh()
-        .y_labels(n)
-        .y_label_formatter(&|y| {
-            let k = (*y - 0.5).round() as usize;
-            labels
-                .get(n - 1 - k.min(n - 1))
-                .cloned()
-                .unwrap_or_default()
-        })
+        .y_labels(0)
         .x_desc("weight")
         .label_style(("sans-serif", 13))
         .draw()
         .map_err(err)?;
+    row_labels(&root, &chart, 0.0, &labels)?;
     for (k, c) in d.ranking.iter().enumerate() {
         let y = (n - 1 - k) as f64;
         let colour = if k == 0 {
@@ -559,11 +570,12 @@ pub fn write_selftest(dir: &Path, r: &SelftestReport) -> Result<()> {
     )?;
     writeln!(
         md,
-        "Thresholds chosen on the {} tuning cases (accuracy there {:.0} %): |z| > {}, improvement ≥ {}. The scoring cases were not used to choose them. Each case: one specimen of a fresh seed, made with the effect at a random strength, its record given the documented measurement noise and written to disk; the diagnosis reads only the record. {} library runs, ~{} particles, {} seeds; {:.0} s in all.\n",
+        "Thresholds chosen on the {} tuning cases (accuracy there {:.0} %): |z| > {}, improvement ≥ {}. The scoring cases were not used to choose them. Each case: {} specimens of fresh seeds, made with the effect at a random strength within the library's range, the record (their mean values with the documented measurement noise, one curve, all their cracks) written to disk; the diagnosis reads only the record. {} library runs, ~{} particles, {} seeds; {:.0} s in all.\n",
         r.cases.iter().filter(|c| c.tuning).count(),
         100.0 * r.tuning_accuracy,
         r.thresholds.z_significant,
         r.thresholds.min_improvement,
+        super::study::CASE_SPECIMENS,
         r.library_runs,
         r.particles,
         r.seeds,
