@@ -169,7 +169,8 @@ fn the_reduced_selftest_scores_blind_cases() {
             "weibull",
             "cluster",
             "friction",
-            "rate",
+            "loading",
+            "velocity",
             "resolution",
             "truth",
         ] {
