@@ -70,7 +70,8 @@ pub fn stress_at_step(curve: &[CurveRow], step: u64) -> f64 {
     }
 }
 
-fn slope(points: &[(f64, f64)]) -> f64 {
+/// Least-squares slope of y on x (NaN for fewer than two distinct x).
+pub fn slope(points: &[(f64, f64)]) -> f64 {
     let n = points.len() as f64;
     let mx = points.iter().map(|p| p.0).sum::<f64>() / n;
     let my = points.iter().map(|p| p.1).sum::<f64>() / n;

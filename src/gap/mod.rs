@@ -33,6 +33,7 @@ pub mod report;
 pub mod study;
 
 use crate::lab::{sd_of, LabRecord, MapCrack};
+use crate::measurement::slope;
 use crate::scene::Scene;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -190,15 +191,6 @@ pub fn curve_stages(points: &[(f64, f64)]) -> Option<[f64; 5]> {
         .or(points.last())?;
     out[4] = e(after.0) - e(points[peak_idx].0);
     Some(out)
-}
-
-pub(crate) fn slope(points: &[(f64, f64)]) -> f64 {
-    let n = points.len() as f64;
-    let mx = points.iter().map(|p| p.0).sum::<f64>() / n;
-    let my = points.iter().map(|p| p.1).sum::<f64>() / n;
-    let sxy: f64 = points.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
-    let sxx: f64 = points.iter().map(|p| (p.0 - mx) * (p.0 - mx)).sum();
-    sxy / sxx
 }
 
 /// The crack-pattern observables of a crack map (positions as fractions of the specimen box).

@@ -50,7 +50,7 @@ pub fn normalised(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
     if w.len() < 2 {
         return Vec::new();
     }
-    let young = super::slope(&w);
+    let young = crate::measurement::slope(&w);
     points
         .iter()
         .map(|p| (p.0 * young / peak, p.1 / peak))
