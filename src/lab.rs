@@ -269,63 +269,48 @@ pub struct MapCrack {
 
 /// Reads a crack-map CSV (`x`, `y`, `angle_deg`, `kind`).
 pub fn parse_crack_map(text: &str, file: &str) -> Result<Vec<MapCrack>, CsvError> {
-    let mut reader = csv::ReaderBuilder::new()
-        .trim(csv::Trim::All)
-        .from_reader(text.as_bytes());
-    let header = reader.headers().map_err(|e| CsvError {
-        file: file.into(),
-        line: 1,
-        message: e.to_string(),
-    })?;
-    let find = |name: &str| {
-        header.iter().position(|h| h == name).ok_or(CsvError {
-            file: file.into(),
-            line: 1,
-            message: format!("no column `{name}` (columns: x, y, angle_deg, kind)"),
+    read_rows(text, file, &["x", "y", "angle_deg", "kind"])?
+        .into_iter()
+        .map(|(line, f)| {
+            let tensile = match f[3].as_str() {
+                "tensile" => true,
+                "shear" => false,
+                other => {
+                    return Err(CsvError {
+                        file: file.into(),
+                        line,
+                        message: format!("field `kind` = {other:?}: must be `tensile` or `shear`"),
+                    })
+                }
+            };
+            Ok(MapCrack {
+                x: number(&f[0], "x", file, line)?,
+                y: number(&f[1], "y", file, line)?,
+                angle_deg: number(&f[2], "angle_deg", file, line)?,
+                tensile,
+            })
         })
-    };
-    let (cx, cy, ca, ck) = (find("x")?, find("y")?, find("angle_deg")?, find("kind")?);
-    let mut out = Vec::new();
-    for (k, rec) in reader.records().enumerate() {
-        let line = k + 2;
-        let rec = rec.map_err(|e| CsvError {
-            file: file.into(),
-            line,
-            message: e.to_string(),
-        })?;
-        let num = |c: usize, name: &str| -> Result<f64, CsvError> {
-            rec.get(c)
-                .and_then(|v| v.parse::<f64>().ok())
-                .filter(|v| v.is_finite())
-                .ok_or(CsvError {
-                    file: file.into(),
-                    line,
-                    message: format!("field `{name}` is not a number"),
-                })
-        };
-        let kind = rec.get(ck).unwrap_or("");
-        let tensile = match kind {
-            "tensile" => true,
-            "shear" => false,
-            other => {
-                return Err(CsvError {
-                    file: file.into(),
-                    line,
-                    message: format!("field `kind` = {other:?}: must be `tensile` or `shear`"),
-                })
-            }
-        };
-        out.push(MapCrack {
-            x: num(cx, "x")?,
-            y: num(cy, "y")?,
-            angle_deg: num(ca, "angle_deg")?,
-            tensile,
-        });
-    }
-    Ok(out)
+        .collect()
 }
 
 fn parse_columns(text: &str, file: &str, names: &[&str]) -> Result<Vec<Vec<f64>>, CsvError> {
+    read_rows(text, file, names)?
+        .into_iter()
+        .map(|(line, f)| {
+            f.iter()
+                .zip(names)
+                .map(|(v, name)| number(v, name, file, line))
+                .collect()
+        })
+        .collect()
+}
+
+/// The named columns of every row of a CSV with a header, with each row's line number.
+fn read_rows(
+    text: &str,
+    file: &str,
+    names: &[&str],
+) -> Result<Vec<(usize, Vec<String>)>, CsvError> {
     let mut reader = csv::ReaderBuilder::new()
         .trim(csv::Trim::All)
         .from_reader(text.as_bytes());
@@ -350,22 +335,25 @@ fn parse_columns(text: &str, file: &str, names: &[&str]) -> Result<Vec<Vec<f64>>
             line,
             message: e.to_string(),
         })?;
-        let mut row = Vec::new();
-        for (c, name) in cols.iter().zip(names) {
-            let v = rec
-                .get(*c)
-                .and_then(|v| v.parse::<f64>().ok())
-                .filter(|v| v.is_finite())
-                .ok_or(CsvError {
-                    file: file.into(),
-                    line,
-                    message: format!("field `{name}` is not a number"),
-                })?;
-            row.push(v);
-        }
-        rows.push(row);
+        rows.push((
+            line,
+            cols.iter()
+                .map(|&c| rec.get(c).unwrap_or("").to_string())
+                .collect(),
+        ));
     }
     Ok(rows)
+}
+
+fn number(v: &str, name: &str, file: &str, line: usize) -> Result<f64, CsvError> {
+    v.parse::<f64>()
+        .ok()
+        .filter(|v| v.is_finite())
+        .ok_or(CsvError {
+            file: file.into(),
+            line,
+            message: format!("field `{name}` is not a number"),
+        })
 }
 
 /// Writes a curve CSV that `parse_curve` reads.
