@@ -22,6 +22,13 @@
 //! carries nothing until the disks touch again), else in shear when |Fs| ≥ shear strength (shear
 //! crack; the contact goes on as a frictional one). A frictional contact slides when |Fs| > μ·Fn:
 //! Fs is set to ±μ·Fn.
+//!
+//! Rolling resistance (`effects.rolling_resistance`, PFC's rolling-resistance linear model). Round
+//! disks roll past each other far more easily than angular grains, which interlock; a moment at
+//! the contact stands for that interlock. The rolling moment Mr (on j; −Mr on i) is incremental
+//! like Fs: each step it changes by −kr·(ωj − ωi)·dt with kr = ks·R̄², R̄ = Ri·Rj/(Ri + Rj), and
+//! it is capped at μr·R̄·Fn, the moment of the normal force shifted μr·R̄ off the centre line.
+//! It acts only while the contact is in compression; it carries no history once the faces part.
 
 use crate::bonds::{ContactBond, CrackKind};
 use crate::particles::{perp, Body};
@@ -44,6 +51,10 @@ pub struct Contact {
     /// have one; it lasts while the pair stays a neighbour.
     #[serde(default)]
     pub gap: f64,
+    /// Rolling-resistance moment on j, N·m (on i it is the negative; 0 without rolling
+    /// resistance).
+    #[serde(default)]
+    pub rolling_moment: f64,
 }
 
 impl Contact {
@@ -54,6 +65,7 @@ impl Contact {
             shear_force: 0.0,
             bond: None,
             gap: 0.0,
+            rolling_moment: 0.0,
         }
     }
 }
@@ -67,6 +79,9 @@ pub struct LinearLaw {
     pub ks: f64,
     /// Coulomb friction coefficient.
     pub friction: f64,
+    /// Rolling-resistance coefficient μr (0: none): the rolling moment is capped at μr·R̄·Fn.
+    #[serde(default)]
+    pub rolling: f64,
 }
 
 impl LinearLaw {
@@ -76,6 +91,7 @@ impl LinearLaw {
             kn: series(particle_kn, particle_kn),
             ks: series(particle_ks, particle_ks),
             friction,
+            rolling: 0.0,
         }
     }
 }
@@ -149,6 +165,7 @@ pub fn linear_contact_bond(
     let dist2 = d.length_squared();
     if contact.bond.is_none() && dist2 >= reach * reach {
         contact.shear_force = 0.0;
+        contact.rolling_moment = 0.0;
         return (ContactForce::default(), None);
     }
     let dist = dist2.sqrt();
@@ -175,6 +192,7 @@ pub fn linear_contact_bond(
     if contact.bond.is_none() {
         if closure <= 0.0 {
             contact.shear_force = 0.0;
+            contact.rolling_moment = 0.0;
             return (ContactForce::default(), crack);
         }
         let limit = law.friction * fn_;
@@ -183,12 +201,36 @@ pub fn linear_contact_bond(
         }
     }
     contact.shear_force = fs;
+    let rolling = rolling_moment(law, ri, rj, bj.spin - bi.spin, fn_, contact, dt);
     let force = ContactForce {
         on_j: n * fn_ + t * fs,
-        moment_i: -arm_i * fs,
-        moment_j: -arm_j * fs,
+        moment_i: -arm_i * fs - rolling,
+        moment_j: -arm_j * fs + rolling,
     };
     (force, crack)
+}
+
+/// Advances the rolling-resistance moment of `contact` (on j) by one step of relative spin
+/// `spin_j_minus_i`, capped at μr·R̄·Fn; zero without rolling resistance or compression.
+#[inline]
+fn rolling_moment(
+    law: &LinearLaw,
+    ri: f64,
+    rj: f64,
+    spin_j_minus_i: f64,
+    normal_force: f64,
+    contact: &mut Contact,
+    dt: f64,
+) -> f64 {
+    if law.rolling <= 0.0 || normal_force <= 0.0 {
+        contact.rolling_moment = 0.0;
+        return 0.0;
+    }
+    let r = ri * rj / (ri + rj);
+    let limit = law.rolling * r * normal_force;
+    let m = contact.rolling_moment - law.ks * r * r * spin_j_minus_i * dt;
+    contact.rolling_moment = m.clamp(-limit, limit);
+    contact.rolling_moment
 }
 
 #[cfg(test)]
@@ -200,7 +242,38 @@ mod tests {
             kn: 1.0e9,
             ks: 0.5e9,
             friction: 0.5,
+            rolling: 0.0,
         }
+    }
+
+    /// Rolling resistance: a relative spin builds the moment kr·Δθ (kr = ks·R̄²), equal and
+    /// opposite on the two disks and against the spin, until it reaches μr·R̄·Fn, where it stays.
+    #[test]
+    fn rolling_moment_is_elastic_then_held_at_its_limit() {
+        let law = LinearLaw {
+            rolling: 0.2,
+            ..law()
+        };
+        let mut c = Contact::new(0, 1);
+        let bi = body(0.0, 0.0);
+        let mut bj = body(1.9, 0.0);
+        bj.spin = 1.0;
+        let dt = 1e-9;
+        let (f, _) = linear_contact_bond(&law, &bi, 1.0, &bj, 1.0, &mut c, dt);
+        // R̄ = 0.5: kr = 0.5e9·0.25, Δθ = 1e-9 rad.
+        let elastic = -0.5e9 * 0.25 * 1e-9;
+        assert!((c.rolling_moment - elastic).abs() < 1e-12, "{}", c.rolling_moment);
+        // The shear force from the spin adds −arm·Fs; the rolling part is the rest.
+        let fs = c.shear_force;
+        assert!((f.moment_j - (-0.95 * fs + elastic)).abs() < 1e-9);
+        assert!((f.moment_i - (-0.95 * fs - elastic)).abs() < 1e-9);
+        // Far past the limit: μr·R̄·Fn = 0.2·0.5·(1e9·0.1).
+        let (_, _) = linear_contact_bond(&law, &bi, 1.0, &bj, 1.0, &mut c, 1.0);
+        assert!((c.rolling_moment + 0.2 * 0.5 * 1e8).abs() < 1e-6, "{}", c.rolling_moment);
+        // Parted: no moment and no history.
+        let far = body(2.5, 0.0);
+        let (f, _) = linear_contact_bond(&law, &bi, 1.0, &far, 1.0, &mut c, dt);
+        assert_eq!((f.moment_j, c.rolling_moment), (0.0, 0.0));
     }
 
     fn body(x: f64, y: f64) -> Body {

@@ -96,6 +96,12 @@ pub struct Effects {
     /// the bonds inside a cluster are made stronger — rigid, interlocked grains made of several
     /// disks, Potyondy & Cundall's (2004) remedy for a too-high tensile strength. Default None.
     pub clusters: Option<Clusters>,
+    /// Rolling resistance μr between grains: contacts in compression resist relative rolling
+    /// with a moment up to μr·R̄·Fn (R̄ = R1·R2/(R1 + R2); stiffness ks·R̄²) — the grain
+    /// interlock that round disks lack. 0.05–0.5 spans smooth to strongly interlocked grains.
+    /// Default None.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rolling_resistance: Option<f64>,
 }
 
 /// Pre-existing microcracks.
@@ -812,6 +818,15 @@ impl Scene {
         if let Some(c) = &e.clusters {
             positive("effects.clusters.radius_over_r_min", c.radius_over_r_min)?;
             positive("effects.clusters.strength_factor", c.strength_factor)?;
+        }
+        if let Some(m) = e.rolling_resistance {
+            if !(m.is_finite() && m > 0.0 && m <= 2.0) {
+                return bad(
+                    "effects.rolling_resistance",
+                    format!("{m}"),
+                    "must be in (0, 2] (the moment arm μr·R̄ is a fraction of the contact's radius)",
+                );
+            }
         }
         Ok(())
     }

@@ -668,6 +668,7 @@ mod tests {
             kn: 1.0,
             ks: 1.0,
             friction: 0.5,
+            rolling: 0.0,
         };
         let mut model = Model::new(p, law, 0.0);
         let mut a = Contact::new(0, 1);

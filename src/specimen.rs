@@ -138,6 +138,7 @@ pub fn build(scene: &Scene, progress: &mut dyn FnMut(GenesisStage)) -> (Specimen
         kn: series(mat.particle_kn_n_per_m, mat.wall_kn()) * scale,
         ks: series(mat.particle_ks(), mat.wall_ks()) * scale,
         friction: 0.0,
+        rolling: 0.0,
     };
     let wall_law = wall_law_of(stiffness_scale);
     let mut model = Model::new(particles, grain_law, scene.solver.local_damping);
@@ -289,11 +290,14 @@ pub fn build(scene: &Scene, progress: &mut dyn FnMut(GenesisStage)) -> (Specimen
             }
         }
     }
-    model.law = LinearLaw::between_equal_particles(
-        mat.particle_kn_n_per_m,
-        mat.particle_ks(),
-        mat.friction,
-    );
+    model.law = LinearLaw {
+        rolling: scene.effects.rolling_resistance.unwrap_or(0.0),
+        ..LinearLaw::between_equal_particles(
+            mat.particle_kn_n_per_m,
+            mat.particle_ks(),
+            mat.friction,
+        )
+    };
     for wall in &mut model.walls {
         wall.law = wall_law_of(1.0);
     }

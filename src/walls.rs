@@ -143,6 +143,7 @@ mod tests {
             kn: 1e8,
             ks: 1e8,
             friction,
+            rolling: 0.0,
         }
     }
 

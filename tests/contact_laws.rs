@@ -27,6 +27,7 @@ fn two_disk_impact_lasts_pi_root_m_over_k_and_conserves_energy() {
         kn: KN,
         ks: KN,
         friction: 0.0,
+        rolling: 0.0,
     };
     let mut m = pair(1e-4, 2700.0, law);
     let mass = m.particles.mass[0];
@@ -90,6 +91,7 @@ fn a_bonded_pair_pulled_apart_breaks_at_its_tensile_strength() {
         kn: KN,
         ks: KN,
         friction: 0.5,
+        rolling: 0.0,
     };
     let mut m = pair(0.0, 1e15, law);
     Solver::new(0.005, TimeStep::Fixed(1e-6)).prepare(&mut m);
@@ -114,6 +116,7 @@ fn a_bonded_pair_sheared_breaks_at_its_shear_strength_then_slides_at_mu() {
         kn: KN,
         ks: KN,
         friction: 0.5,
+        rolling: 0.0,
     };
     let mut m = pair(-1e-5, 1e15, law); // overlap 1e-5 m: Fn = 1000 N
     Solver::new(0.005, TimeStep::Fixed(1e-6)).prepare(&mut m);
@@ -156,6 +159,7 @@ fn a_disk_on_a_platen_sticks_below_and_slides_at_mu() {
         kn: KN,
         ks: KN,
         friction: mu,
+        rolling: 0.0,
     };
     let mut p = Particles::new(1.0, 1e15);
     p.push(DVec2::new(0.0, 0.01 - 1e-5), 0.01); // overlap 1e-5: Fn = 1000 N
@@ -185,4 +189,54 @@ fn a_disk_on_a_platen_sticks_below_and_slides_at_mu() {
     );
     // The particle is dragged along with the wall (+x): the platen's tangent is −x, so Fs < 0.
     assert!(m.wall_shear[0][0] < 0.0);
+}
+
+/// Rolling resistance through the solver: two disks held in place, pressed together with
+/// Fn = kn·U and spinning against each other with no friction, are braked by the rolling moment
+/// alone. Their relative rotation (reduced inertia I/2) stops after the angle the energy balance
+/// gives, ½(I/2)ω0² = M·θ − M²/(2kr) with M = μr·R̄·Fn and kr = ks·R̄² (the elastic ramp stores
+/// M²/(2kr)), and their total angular momentum is kept (the moments on the two are equal and
+/// opposite). Δt is 1/580 of the rolling spring's period: the stop angle is resolved to ω·Δt ≈
+/// 5e-4 of itself, inside the 0.2 % asked.
+#[test]
+fn rolling_resistance_brakes_relative_rolling_at_mu_r_times_rbar_times_fn() {
+    let mu_r = 0.1;
+    let law = LinearLaw {
+        kn: KN,
+        ks: KN,
+        friction: 0.0,
+        rolling: mu_r,
+    };
+    let overlap = 1e-5;
+    let mut m = pair(-overlap, 2700.0, law);
+    let inertia = 0.5 * m.particles.mass[0] * 0.01f64.powi(2);
+    let r_bar = 0.005;
+    let moment = mu_r * r_bar * KN * overlap;
+    let kr = KN * r_bar * r_bar;
+    let omega0 = 100.0;
+    m.particles.body[1].spin = omega0;
+    let held: Vec<_> = m.particles.body.iter().map(|b| b.pos).collect();
+    let mut s = Solver::new(0.005, TimeStep::Fixed(1e-6));
+    let mut max_angle = 0.0f64;
+    for _ in 0..5_000 {
+        for (b, p) in m.particles.body.iter_mut().zip(&held) {
+            b.pos = *p;
+            b.vel = DVec2::ZERO;
+        }
+        s.step(&mut m);
+        let [a, b] = [m.particles.body[0], m.particles.body[1]];
+        max_angle = max_angle.max(b.rot - a.rot);
+        assert!(
+            ((a.spin + b.spin) / omega0 - 1.0).abs() < 1e-9,
+            "angular momentum {} -> {}",
+            omega0,
+            a.spin + b.spin
+        );
+    }
+    let theory = 0.5 * (0.5 * inertia) * omega0 * omega0 / moment + moment / (2.0 * kr);
+    assert!(
+        (max_angle / theory - 1.0).abs() < 2e-3,
+        "stopped after {max_angle} rad, theory {theory} rad"
+    );
+    assert!(m.contacts[0].rolling_moment.abs() <= moment * (1.0 + 1e-12));
 }

@@ -43,6 +43,7 @@ fn lattice(kn: f64, ks: f64) -> (Model, Vec<usize>, Vec<usize>) {
         kn,
         ks,
         friction: 0.5,
+        rolling: 0.0,
     };
     let mut m = Model::new(p, law, 0.7);
     let top = (ROWS - 1) as f64 * 3f64.sqrt() * R * s + R;
@@ -50,6 +51,7 @@ fn lattice(kn: f64, ks: f64) -> (Model, Vec<usize>, Vec<usize>) {
         kn,
         ks,
         friction: 0.0,
+        rolling: 0.0,
     };
     m.walls.push(Wall::new(
         WallRole::BottomPlaten,

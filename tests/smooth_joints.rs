@@ -35,6 +35,7 @@ fn pair_across(angle: f64, p0: DVec2, p1: DVec2, jl: JointLaw) -> (Model, Solver
             kn: 1e9,
             ks: 1e9,
             friction: 0.3,
+            rolling: 0.0,
         },
         0.0,
     );
@@ -102,6 +103,7 @@ fn sliding_along_a_horizontal_joint_holds_mu_fn_with_no_push_off() {
             kn: 1e9,
             ks: 1e9,
             friction: 0.5,
+            rolling: 0.0,
         },
         0.0,
     );

@@ -26,7 +26,10 @@
 //! and the strength that minimises χ² = Σ z² over the held-out observables is taken. Candidates
 //! are ranked by χ² + 2·(parameters fitted) (Akaike's penalty: one per effect, none for the base);
 //! the winner must beat the base by `Thresholds::min_improvement` and leave no residual beyond
-//! noise, else the gap is "unexplained". Confidence is the winner's Akaike weight
+//! noise. It is named even when no single residual was beyond noise (several small shifts, each
+//! in the direction the effect predicts, are evidence together). Otherwise a record beyond noise
+//! — one residual, or the base's χ² beyond the χ²(k) quantile at the same significance — is
+//! "unexplained", and one within noise has "no significant gap". Confidence is the winner's Akaike weight
 //! exp(−score/2)/Σ exp(−score/2) among all candidates.
 
 pub mod report;
@@ -370,16 +373,19 @@ pub enum Effect {
     LoadingRate,
     /// Coarser or finer grains (`specimen.r_min_m` × factor): resolution.
     Resolution,
+    /// Rolling resistance between grains (`effects.rolling_resistance`): grain interlock.
+    RollingResistance,
 }
 
 impl Effect {
-    pub const ALL: [Effect; 6] = [
+    pub const ALL: [Effect; 7] = [
         Effect::Microcracks,
         Effect::WeibullBonds,
         Effect::GrainClusters,
         Effect::PlatenFriction,
         Effect::LoadingRate,
         Effect::Resolution,
+        Effect::RollingResistance,
     ];
 
     pub fn name(self) -> &'static str {
@@ -390,6 +396,7 @@ impl Effect {
             Effect::PlatenFriction => "platen_friction",
             Effect::LoadingRate => "loading_rate",
             Effect::Resolution => "resolution",
+            Effect::RollingResistance => "rolling_resistance",
         }
     }
 
@@ -402,6 +409,7 @@ impl Effect {
             Effect::PlatenFriction => "platen friction coefficient",
             Effect::LoadingRate => "platen speed factor",
             Effect::Resolution => "Rmin factor",
+            Effect::RollingResistance => "rolling-resistance coefficient μr",
         }
     }
 
@@ -414,6 +422,7 @@ impl Effect {
             Effect::PlatenFriction => "steel platens grip the specimen's ends: cones of intact rock under the platens, cracks away from them, a higher apparent strength",
             Effect::LoadingRate => "the lab loads far slower than a DEM can afford; a test that is too fast is stronger and more brittle",
             Effect::Resolution => "the model's grains are larger than the rock's, and how many grains a crack must pass matters for how it grows",
+            Effect::RollingResistance => "angular grains resist rolling past each other; round disks roll freely, so a bonded-disk model once cracked has too little friction and dilation (a low friction angle, a low confinement gain) — a moment at each contact restores the interlock (Iwashita & Oda 1998)",
         }
     }
 
@@ -426,6 +435,7 @@ impl Effect {
             Effect::PlatenFriction => [0.1, 0.3, 0.6],
             Effect::LoadingRate => [3.0, 8.0, 20.0],
             Effect::Resolution => [0.75, 1.5, 2.0],
+            Effect::RollingResistance => [0.1, 0.25, 0.6],
         }
     }
 
@@ -477,6 +487,7 @@ impl Effect {
             Effect::PlatenFriction => s.material.platen_friction = strength,
             Effect::LoadingRate => s.loading.platen_velocity_m_s *= strength,
             Effect::Resolution => s.specimen.r_min_m *= strength,
+            Effect::RollingResistance => s.effects.rolling_resistance = Some(strength),
         }
         s
     }
@@ -564,6 +575,8 @@ pub struct Diagnosis {
     /// "unexplained", 1 − the best effect's weight).
     pub confidence: f64,
     pub held_out: usize,
+    /// The base's held-out χ² above which the residuals together are beyond noise.
+    pub chi2_limit: f64,
     pub before: Vec<Residual>,
     /// Candidates, best first.
     pub ranking: Vec<Candidate>,
@@ -603,6 +616,15 @@ pub(crate) fn residuals(
         });
     }
     out
+}
+
+/// The χ² of `k` degrees of freedom exceeded with the one-sided normal tail probability of
+/// `z` (Wilson–Hilferty: χ²/k is nearly normal in its cube root; within 2 % of the exact
+/// quantile for k ≥ 3 at z ≤ 4).
+pub fn chi2_quantile(k: usize, z: f64) -> f64 {
+    let k = k.max(1) as f64;
+    let a = 2.0 / (9.0 * k);
+    k * (1.0 - a + z * a.sqrt()).powi(3)
 }
 
 pub(crate) fn chi2(r: &[Residual]) -> f64 {
@@ -734,31 +756,34 @@ pub fn diagnose(
         .cloned()
         .unwrap();
     let best_effect = ranking.iter().find(|c| c.effect.is_some()).cloned();
-    let any_gap = before.iter().any(|r| r.beyond_noise);
-    let (verdict, confidence) = if !any_gap {
-        (Verdict::NoSignificantGap, base_c.weight)
-    } else {
-        match best_effect {
-            Some(b)
-                if base_c.score - b.score >= t.min_improvement
-                    && !b.residuals.iter().any(|r| r.beyond_noise) =>
-            {
-                (
-                    Verdict::Effect {
-                        effect: b.effect.unwrap(),
-                        strength: b.strength.unwrap(),
-                    },
-                    b.weight,
-                )
-            }
-            Some(b) => (Verdict::Unexplained, 1.0 - b.weight),
-            None => (Verdict::Unexplained, 1.0),
+    // A gap: one residual beyond noise, or all of them together (the base's χ² beyond its
+    // quantile at the same significance as |z| > z_significant).
+    let chi2_limit = chi2_quantile(held_out, t.z_significant);
+    let any_gap = before.iter().any(|r| r.beyond_noise) || base_c.chi2 > chi2_limit;
+    let (verdict, confidence) = match best_effect {
+        // An effect explains the record far better than the base and leaves nothing beyond
+        // noise: named, even where no single residual was beyond noise on its own.
+        Some(b)
+            if base_c.score - b.score >= t.min_improvement
+                && !b.residuals.iter().any(|r| r.beyond_noise) =>
+        {
+            (
+                Verdict::Effect {
+                    effect: b.effect.unwrap(),
+                    strength: b.strength.unwrap(),
+                },
+                b.weight,
+            )
         }
+        _ if !any_gap => (Verdict::NoSignificantGap, base_c.weight),
+        Some(b) => (Verdict::Unexplained, 1.0 - b.weight),
+        None => (Verdict::Unexplained, 1.0),
     };
     Diagnosis {
         verdict,
         confidence,
         held_out,
+        chi2_limit,
         before,
         ranking,
         thresholds: *t,
@@ -795,6 +820,16 @@ mod tests {
         let exact = 100.0 * 1e-3 * ((-0.4f64).exp() - (-6.0f64).exp());
         assert!((st[0] - exact).abs() < 0.003, "{st:?} against {exact}");
         assert!(st[1].abs() < 0.01 && st[2].abs() < 0.01, "{st:?}");
+    }
+
+    /// Against tabulated χ² quantiles at p = 0.001 (z = 3.0902): 16.266 (k = 3), 29.588
+    /// (k = 10), 59.703 (k = 30).
+    #[test]
+    fn chi2_quantile_matches_the_tables() {
+        for (k, exact, tol) in [(3, 16.266, 0.02), (10, 29.588, 0.01), (30, 59.703, 0.005)] {
+            let q = chi2_quantile(k, 3.0902);
+            assert!((q / exact - 1.0).abs() < tol, "k = {k}: {q} against {exact}");
+        }
     }
 
     fn obs(pairs: &[(&str, f64)]) -> Observables {

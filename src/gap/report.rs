@@ -77,10 +77,26 @@ fn verdict_sentence(r: &GapReport) -> String {
             )
         })
         .collect();
+    // No single residual beyond noise: the largest ones, which together make the gap.
+    let beyond = if beyond.is_empty() {
+        let mut held: Vec<_> = d.before.iter().filter(|x| !x.calibration).collect();
+        held.sort_by(|a, b| b.z.abs().total_cmp(&a.z.abs()));
+        let largest: Vec<String> = held
+            .iter()
+            .take(3)
+            .map(|x| format!("{} ({}, z = {:+.1})", x.observable, x.stage, x.z))
+            .collect();
+        vec![format!(
+            "no single observable beyond noise but several together — largest {}",
+            largest.join(", ")
+        )]
+    } else {
+        beyond
+    };
     match d.verdict {
         Verdict::NoSignificantGap => format!(
-            "No significant gap: on the {} held-out observable(s) the calibrated model stays within the noise of the lab and of its own seeds (|z| ≤ {}).",
-            d.held_out, d.thresholds.z_significant
+            "No significant gap: on the {} held-out observable(s) the calibrated model stays within the noise of the lab and of its own seeds (every |z| ≤ {}, held-out χ² {:.1} within its limit {:.1}).",
+            d.held_out, d.thresholds.z_significant, r.chi2_before, d.chi2_limit
         ),
         Verdict::Effect { effect, strength } => format!(
             "The calibrated model departs from the lab in {}. Best explained by **{}** ({} = {:.3}): held-out χ² {:.1} → {:.1}{}.",
@@ -510,7 +526,11 @@ impl SelftestReport {
         let mut columns: Vec<String> = vec!["no significant gap".into()];
         columns.extend(effect_names.iter().cloned());
         columns.push("unexplained".into());
-        let confusion = CaseKind::all()
+        // Rows in the report's order: none, the library's effects, the foreign changes.
+        let mut rows = vec![CaseKind::None];
+        rows.extend(super::Effect::ALL.iter().map(|e| CaseKind::Library(*e)));
+        rows.extend([CaseKind::GrainFriction, CaseKind::BondShearRatio]);
+        let confusion = rows
             .into_iter()
             .map(|k| {
                 (

@@ -57,6 +57,18 @@ pub struct ProgrammeRun {
     pub cracks: Vec<MapCrack>,
     pub particles: usize,
     pub wall_s: f64,
+    /// `run_key` of the scene and programme it ran: a cached run is reused only for the same.
+    #[serde(default)]
+    pub key: u64,
+}
+
+/// A fingerprint of what a programme run depends on (FNV-1a over the scene and programme as
+/// JSON), so that a cache entry under a reused name is never taken for a different run.
+pub fn run_key(scene: &Scene, p: &Programme) -> u64 {
+    let text = serde_json::to_string(&(scene, p)).expect("scenes serialise");
+    text.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| {
+        (h ^ b as u64).wrapping_mul(0x0100_0000_01b3)
+    })
 }
 
 /// The scene with about `particles` disks in its specimen (Rmin from the area, as the REV
@@ -137,6 +149,7 @@ pub fn run_programme(scene: &Scene, p: &Programme) -> Result<ProgrammeRun> {
         cracks,
         particles: out.specimen.model.particles.len(),
         wall_s: t0.elapsed().as_secs_f64(),
+        key: run_key(scene, p),
     })
 }
 
@@ -163,8 +176,10 @@ impl Runner<'_> {
                     let path = runs.join(format!("{name}.json"));
                     if let Ok(text) = std::fs::read_to_string(&path) {
                         if let Ok(run) = serde_json::from_str::<ProgrammeRun>(&text) {
-                            (self.progress)(name);
-                            return Ok(run);
+                            if run.key == run_key(scene, p) {
+                                (self.progress)(name);
+                                return Ok(run);
+                            }
                         }
                     }
                     let run = run_programme(scene, p).with_context(|| format!("run {name}"))?;
@@ -431,11 +446,20 @@ pub enum CaseKind {
 }
 
 impl CaseKind {
+    /// Every class, in the order the self-test numbers its cases. Rolling resistance, the
+    /// library's newest effect, comes last so that the cases of the others keep their numbers
+    /// (and their cached runs) from before it joined.
     pub fn all() -> Vec<CaseKind> {
         let mut v = vec![CaseKind::None];
-        v.extend(Effect::ALL.iter().map(|e| CaseKind::Library(*e)));
+        v.extend(
+            Effect::ALL
+                .iter()
+                .filter(|e| **e != Effect::RollingResistance)
+                .map(|e| CaseKind::Library(*e)),
+        );
         v.push(CaseKind::GrainFriction);
         v.push(CaseKind::BondShearRatio);
+        v.push(CaseKind::Library(Effect::RollingResistance));
         v
     }
 
