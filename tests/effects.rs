@@ -114,6 +114,26 @@ fn clusters_strengthen_the_bonds_inside_them_only() {
     assert!(stronger as f64 / (stronger + same) as f64 > 0.1);
 }
 
+/// Rolling resistance: the grain law carries μr, the platens none, and the packing and its bonds
+/// are the base's (the moment itself is checked against exact results in tests/contact_laws.rs;
+/// the settling after bonding already feels it, so forces are not compared).
+#[test]
+fn rolling_resistance_sets_the_grain_law_only() {
+    let base = small();
+    let (b, _) = build(&base, &mut |_| {});
+    let mut with = base.clone();
+    with.effects.rolling_resistance = Some(0.25);
+    let (r, _) = build(&with, &mut |_| {});
+    assert_eq!(b.model.law.rolling, 0.0);
+    assert_eq!(r.model.law.rolling, 0.25);
+    assert!(r.model.walls.iter().all(|w| w.law.rolling == 0.0));
+    assert_eq!(b.model.particles.radius, r.model.particles.radius);
+    let bonds = |s: &rockdem::specimen::Specimen| -> Vec<_> {
+        s.model.contacts.iter().map(|c| (c.i, c.j, c.bond)).collect()
+    };
+    assert_eq!(bonds(&b), bonds(&r));
+}
+
 /// Bad effect values are refused with the field named.
 #[test]
 fn bad_effect_values_name_the_field() {
@@ -131,4 +151,11 @@ fn bad_effect_values_name_the_field() {
     .unwrap_err()
     .to_string();
     assert!(e.contains("effects.weibull_modulus"), "{e}");
+    let e = Scene::from_ron_str(
+        "Scene(version: 1, effects: (rolling_resistance: Some(-0.1)))",
+        "e.ron",
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("effects.rolling_resistance"), "{e}");
 }
