@@ -503,6 +503,53 @@ pub struct Library {
     pub sensitivity: Vec<(String, f64, f64)>,
 }
 
+impl Library {
+    /// The effect's (axis, mean, sd) points, the base among them, sorted along the axis.
+    fn points(&self, effect: Effect) -> Vec<(f64, &Observables, &Observables)> {
+        let mut points = vec![(effect.off(), &self.base.mean, &self.base.sd)];
+        for (e, strength, sample) in &self.entries {
+            if *e == effect {
+                points.push((effect.axis(*strength), &sample.mean, &sample.sd));
+            }
+        }
+        points.sort_by(|a, b| a.0.total_cmp(&b.0));
+        points
+    }
+
+    /// How visible `effect` at `strength` is to a record with the uncertainties of `lab`: the
+    /// held-out χ² of the base against a noise-free record made with the effect (the library's
+    /// interpolated means). The naming rule asks an effect to undercut the base's score by
+    /// `min_improvement` after its own penalty of 2, so below `min_improvement + 2` an effect
+    /// cannot be named even without noise.
+    pub fn expected_shift(
+        &self,
+        lab: &LabObservables,
+        calibrated: &[String],
+        effect: Effect,
+        strength: f64,
+    ) -> f64 {
+        let points = self.points(effect);
+        if points.len() < 2 {
+            return 0.0;
+        }
+        let means: Vec<(f64, &Observables)> = points.iter().map(|p| (p.0, p.1)).collect();
+        let record = LabObservables {
+            value: interpolate(&means, effect.axis(strength)),
+            sd: lab.sd.clone(),
+            specimens: lab.specimens.clone(),
+        };
+        let t = Thresholds::default();
+        chi2(&residuals(
+            &record,
+            &self.base.mean,
+            &self.base.sd,
+            self.base.n,
+            calibrated,
+            &t,
+        ))
+    }
+}
+
 /// Decision thresholds (tuned by the self-test on cases kept apart from those it scores).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Thresholds {
@@ -703,17 +750,10 @@ pub fn diagnose(
         residuals: before.clone(),
     }];
     for effect in Effect::ALL {
-        let mut points: Vec<(f64, &Observables, &Observables)> =
-            vec![(effect.off(), &base.mean, &base.sd)];
-        for (e, strength, sample) in &library.entries {
-            if *e == effect {
-                points.push((effect.axis(*strength), &sample.mean, &sample.sd));
-            }
-        }
+        let points = library.points(effect);
         if points.len() < 2 {
             continue;
         }
-        points.sort_by(|a, b| a.0.total_cmp(&b.0));
         let means: Vec<(f64, &Observables)> = points.iter().map(|p| (p.0, p.1)).collect();
         let sds: Vec<(f64, &Observables)> = points.iter().map(|p| (p.0, p.2)).collect();
         let (lo, hi) = (points[0].0, points[points.len() - 1].0);

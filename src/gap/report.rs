@@ -487,6 +487,12 @@ pub struct SelftestReport {
     pub confusion: Vec<(String, Vec<(String, usize)>)>,
     pub library_runs: usize,
     pub wall_s: f64,
+    /// Of the scoring effect cases whose true strength clears the naming margin without noise
+    /// (expected shift ≥ min_improvement + 2): how many, and the fraction named correctly.
+    pub detectable_cases: usize,
+    pub detectable_accuracy: f64,
+    /// Each library strength's expected shift: (effect, strength, held-out χ² against the base).
+    pub detectability: Vec<(String, f64, f64)>,
 }
 
 impl SelftestReport {
@@ -512,6 +518,8 @@ impl SelftestReport {
         let is_none = |c: &CaseResult| c.kind == CaseKind::None;
         let is_foreign =
             |c: &CaseResult| matches!(c.kind, CaseKind::GrainFriction | CaseKind::BondShearRatio);
+        let margin = thresholds.min_improvement + 2.0;
+        let detectable = |c: &CaseResult| c.expected_shift.is_some_and(|s| s >= margin);
         let effect_names: Vec<String> = super::Effect::ALL
             .iter()
             .map(|e| e.name().to_string())
@@ -566,6 +574,9 @@ impl SelftestReport {
             confusion,
             library_runs,
             wall_s,
+            detectable_cases: scoring.iter().filter(|c| detectable(c)).count(),
+            detectable_accuracy: frac(&detectable, &|c| c.correct),
+            detectability: Vec::new(),
             cases,
         }
     }
@@ -627,20 +638,38 @@ pub fn write_selftest(dir: &Path, r: &SelftestReport) -> Result<()> {
                 .join(" | ")
         )?;
     }
+    writeln!(md, "\n## Detectability\n")?;
+    writeln!(
+        md,
+        "The held-out χ² a noise-free record made with each library strength would show against the base, with the uncertainties of a case record. The naming rule asks an effect to undercut the base's score by {} after its own penalty of 2: below {:.0} an effect cannot be named even without noise. Of the {} scoring effect cases, {} have a true strength above that margin; {:.0} % of those were named correctly.\n",
+        r.thresholds.min_improvement,
+        r.thresholds.min_improvement + 2.0,
+        r.cases.iter().filter(|c| !c.tuning && c.expected_shift.is_some()).count(),
+        r.detectable_cases,
+        100.0 * r.detectable_accuracy
+    )?;
+    writeln!(md, "| effect | strength | expected χ² shift |")?;
+    writeln!(md, "|---|---|---|")?;
+    for (e, g, shift) in &r.detectability {
+        writeln!(md, "| {e} | {g} | {shift:.1} |")?;
+    }
     writeln!(md, "\n## Cases\n")?;
     writeln!(
         md,
-        "| case | set | truth | strength | verdict | correct | χ² before → after | largest residuals (z) |"
+        "| case | set | truth | strength | expected shift | verdict | correct | χ² before → after | largest residuals (z) |"
     )?;
-    writeln!(md, "|---|---|---|---|---|---|---|---|")?;
+    writeln!(md, "|---|---|---|---|---|---|---|---|---|")?;
     for c in &r.cases {
         writeln!(
             md,
-            "| {} | {} | {} | {:.3} | {} | {} | {:.1} → {:.1} | {} |",
+            "| {} | {} | {} | {:.3} | {} | {} | {} | {:.1} → {:.1} | {} |",
             c.case,
             if c.tuning { "tuning" } else { "scoring" },
             c.kind.label(),
             c.strength,
+            c.expected_shift
+                .map(|s| format!("{s:.1}"))
+                .unwrap_or_else(|| "—".into()),
             c.verdict,
             if c.correct { "yes" } else { "**no**" },
             c.chi2_before,

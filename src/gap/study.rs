@@ -604,6 +604,9 @@ pub struct CaseResult {
     pub held_out: usize,
     /// The three largest residuals before, (observable, z).
     pub largest: Vec<(String, f64)>,
+    /// For a library effect: the held-out χ² its true strength would show against the base
+    /// without noise (`Library::expected_shift`).
+    pub expected_shift: Option<f64>,
 }
 
 /// The case's diagnosis label and χ² before/after.
@@ -660,6 +663,15 @@ pub fn diagnose_cases(
                 chi2_after: after,
                 held_out: d.held_out,
                 largest,
+                expected_shift: match kind {
+                    CaseKind::Library(e) => Some(library.expected_shift(
+                        &lab,
+                        &data.record.calibrate_on,
+                        *e,
+                        *strength,
+                    )),
+                    _ => None,
+                },
             }
         })
         .collect()
@@ -889,7 +901,7 @@ pub fn run_selftest(
     }
     let (thresholds, tuning_accuracy) = tune(&cases, &library);
     let results = diagnose_cases(&cases, &library, &thresholds);
-    Ok(super::report::SelftestReport::new(
+    let mut report = super::report::SelftestReport::new(
         results,
         thresholds,
         tuning_accuracy,
@@ -897,5 +909,19 @@ pub fn run_selftest(
         options.seeds,
         jobs.len(),
         t0.elapsed().as_secs_f64(),
-    ))
+    );
+    // How visible each library strength is to a record like the cases' (the first one's
+    // uncertainties: every case record has the same observables and default sds).
+    if let Some(first) = cases.first() {
+        let lab = first.5.observables();
+        report.detectability = Effect::ALL
+            .iter()
+            .flat_map(|e| e.grid().map(|g| (*e, g)))
+            .map(|(e, g)| {
+                let shift = library.expected_shift(&lab, &first.5.record.calibrate_on, e, g);
+                (e.name().to_string(), g, shift)
+            })
+            .collect();
+    }
+    Ok(report)
 }
