@@ -1927,9 +1927,9 @@ fn cmd_gap(
     let data = LabData::read(lab).map_err(|e| InputError::Lab(format!("{e:#}")))?;
     let base = load_scene(scene)?;
     let per_config = options.seeds;
-    // Calibration (≤ 5 iterations), the library (base + 18 effect points + 2 knob runs) and
-    // the winner's two re-runs, in programmes.
-    let total = per_config * (5 + 1 + 18 + 2) + 2;
+    // Calibration (≤ 5 iterations), the library (its configurations and 2 knob runs) and the
+    // winner's re-runs (raw and re-calibrated), in programmes.
+    let total = per_config * (5 + rockdem::gap::LIBRARY_CONFIGS + 2) + 2;
     let bar = runs_bar(quiet, total, "gap diagnosis");
     let progress = |name: &str| {
         bar.inc(1);
@@ -1971,7 +1971,7 @@ fn cmd_gap_selftest(
     }
     let per_class = if quick { (1, 2) } else { (2, 3) };
     let classes = rockdem::gap::study::CaseKind::all().len();
-    let total = options.seeds * 19
+    let total = options.seeds * rockdem::gap::LIBRARY_CONFIGS
         + 2
         + classes * (per_class.0 + per_class.1) * rockdem::gap::study::CASE_SPECIMENS;
     let bar = runs_bar(quiet, total, "gap self-test");

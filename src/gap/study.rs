@@ -242,7 +242,7 @@ pub fn library_from(runs: &[ProgrammeRun], seeds: usize) -> Library {
         }
     }
     // One noise level per observable for every candidate, from the seed-to-seed variances of
-    // all 19 configurations: their median, over the median of a sample variance's distribution
+    // all the configurations: their median, over the median of a sample variance's distribution
     // (σ²·χ²(s−1)/(s−1): for s = 3 seeds the median is σ²·ln 2). The median, not the mean,
     // because strong effects (Weibull m = 2, the coarsest resolution) widen the spread of their
     // own configuration and would inflate everyone's noise.
