@@ -262,14 +262,22 @@ mod tests {
         let (f, _) = linear_contact_bond(&law, &bi, 1.0, &bj, 1.0, &mut c, dt);
         // R̄ = 0.5: kr = 0.5e9·0.25, Δθ = 1e-9 rad.
         let elastic = -0.5e9 * 0.25 * 1e-9;
-        assert!((c.rolling_moment - elastic).abs() < 1e-12, "{}", c.rolling_moment);
+        assert!(
+            (c.rolling_moment - elastic).abs() < 1e-12,
+            "{}",
+            c.rolling_moment
+        );
         // The shear force from the spin adds −arm·Fs; the rolling part is the rest.
         let fs = c.shear_force;
         assert!((f.moment_j - (-0.95 * fs + elastic)).abs() < 1e-9);
         assert!((f.moment_i - (-0.95 * fs - elastic)).abs() < 1e-9);
         // Far past the limit: μr·R̄·Fn = 0.2·0.5·(1e9·0.1).
         let (_, _) = linear_contact_bond(&law, &bi, 1.0, &bj, 1.0, &mut c, 1.0);
-        assert!((c.rolling_moment + 0.2 * 0.5 * 1e8).abs() < 1e-6, "{}", c.rolling_moment);
+        assert!(
+            (c.rolling_moment + 0.2 * 0.5 * 1e8).abs() < 1e-6,
+            "{}",
+            c.rolling_moment
+        );
         // Parted: no moment and no history.
         let far = body(2.5, 0.0);
         let (f, _) = linear_contact_bond(&law, &bi, 1.0, &far, 1.0, &mut c, dt);

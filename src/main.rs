@@ -206,7 +206,7 @@ enum Command {
     /// strength; a confined test at its σ3/UCS) over several seeds, measure every held-out
     /// observable against the lab by loading stage and region, then add each effect of the
     /// library (microcracks, Weibull bonds, grain clusters, platen friction, loading rate,
-    /// resolution) at three strengths, re-calibrate, and rank them by how far they shrink the
+    /// resolution, rolling resistance) at three strengths, re-calibrate, and rank them by how far they shrink the
     /// gap. Writes DIR/gap.md (verdict first), gap.json, residuals.png, ranking.png, curves.png;
     /// every run is cached in DIR/runs, so a killed diagnosis resumes.
     ///
@@ -238,12 +238,13 @@ enum GapAction {
     /// grain friction, another bond shear/normal ratio), a fresh seed and measurement noise,
     /// each diagnosed from its record alone. Thresholds are tuned on a separate set of cases.
     /// Writes DIR/selftest.md (confusion matrix, top-1 accuracy, false positives, held-out
-    /// shrink), selftest.json and DIR/cases/NNN/ (each record and its hidden truth).
+    /// shrink, how visible each library strength is), selftest.json and DIR/cases/NNN/ (each
+    /// record and its hidden truth).
     Selftest {
         #[arg(long)]
         out: PathBuf,
         /// The reduced self-test (CI): ~450 particles, 2 seeds, 1 tuning + 2 scoring cases per
-        /// class. The full one: 1100 particles, 3 seeds, 2 + 3 per class (27 scoring cases).
+        /// class. The full one: 1100 particles, 3 seeds, 2 + 3 per class (30 scoring cases).
         #[arg(long)]
         quick: bool,
         /// Base scene (default: the built-in Heishan granite of Table 1).

@@ -129,7 +129,11 @@ fn rolling_resistance_sets_the_grain_law_only() {
     assert!(r.model.walls.iter().all(|w| w.law.rolling == 0.0));
     assert_eq!(b.model.particles.radius, r.model.particles.radius);
     let bonds = |s: &rockdem::specimen::Specimen| -> Vec<_> {
-        s.model.contacts.iter().map(|c| (c.i, c.j, c.bond)).collect()
+        s.model
+            .contacts
+            .iter()
+            .map(|c| (c.i, c.j, c.bond))
+            .collect()
     };
     assert_eq!(bonds(&b), bonds(&r));
 }

@@ -122,7 +122,7 @@ fn a_small_diagnosis_of_the_heishan_record_writes_its_report_and_resumes() {
     );
     assert_eq!(report["diagnosis"]["held_out"], 1);
     // Every effect and the base are ranked.
-    assert_eq!(report["diagnosis"]["ranking"].as_array().unwrap().len(), 7);
+    assert_eq!(report["diagnosis"]["ranking"].as_array().unwrap().len(), 8);
     let md = std::fs::read_to_string(out.join("gap.md")).unwrap();
     assert!(md.starts_with("# Sim-to-real gap: Heishan granite"), "{md}");
     assert!(md.contains("**Verdict: "));
@@ -151,13 +151,19 @@ fn the_reduced_selftest_scores_blind_cases() {
     let report: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("selftest.json")).unwrap()).unwrap();
     let cases = report["cases"].as_array().unwrap();
-    assert_eq!(cases.len(), 9 * 3);
+    assert_eq!(cases.len(), 10 * 3);
     let scoring: Vec<_> = cases.iter().filter(|c| c["tuning"] == false).collect();
-    assert_eq!(scoring.len(), 18);
-    assert_eq!(report["scoring_cases"], 18);
+    assert_eq!(scoring.len(), 20);
+    assert_eq!(report["scoring_cases"], 20);
     let correct = scoring.iter().filter(|c| c["correct"] == true).count();
     let top1 = report["top1_accuracy"].as_f64().unwrap();
-    assert!((top1 - correct as f64 / 18.0).abs() < 1e-12);
+    assert!((top1 - correct as f64 / 20.0).abs() < 1e-12);
+    // Every library effect case carries its expected shift; the grid's detectability is listed.
+    for c in cases {
+        let effect = !c["kind"].is_string() && c["kind"].get("Library").is_some();
+        assert_eq!(c["expected_shift"].is_f64(), effect, "{c}");
+    }
+    assert_eq!(report["detectability"].as_array().unwrap().len(), 7 * 3);
     for c in cases {
         let dir = out
             .join("cases")
@@ -172,6 +178,7 @@ fn the_reduced_selftest_scores_blind_cases() {
             "loading",
             "velocity",
             "resolution",
+            "rolling",
             "truth",
         ] {
             assert!(!record.to_lowercase().contains(word), "{word} in {record}");
@@ -179,7 +186,7 @@ fn the_reduced_selftest_scores_blind_cases() {
         assert!(dir.join("truth.json").exists() && dir.join("curve.csv").exists());
     }
     // The reduced self-test is a check of the pipeline, not the figure of merit (that is the
-    // full one in the README): it must still beat chance over 9 classes (11 %) clearly.
+    // full one in the README): it must still beat chance over 10 classes (10 %) clearly.
     assert!(top1 >= 0.2, "top-1 {top1}");
     let md = std::fs::read_to_string(out.join("selftest.md")).unwrap();
     assert!(md.contains("Confusion matrix"));

@@ -871,7 +871,10 @@ mod tests {
     fn chi2_quantile_matches_the_tables() {
         for (k, exact, tol) in [(3, 16.266, 0.02), (10, 29.588, 0.01), (30, 59.703, 0.005)] {
             let q = chi2_quantile(k, 3.0902);
-            assert!((q / exact - 1.0).abs() < tol, "k = {k}: {q} against {exact}");
+            assert!(
+                (q / exact - 1.0).abs() < tol,
+                "k = {k}: {q} against {exact}"
+            );
         }
     }
 

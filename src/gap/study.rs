@@ -664,12 +664,9 @@ pub fn diagnose_cases(
                 held_out: d.held_out,
                 largest,
                 expected_shift: match kind {
-                    CaseKind::Library(e) => Some(library.expected_shift(
-                        &lab,
-                        &data.record.calibrate_on,
-                        *e,
-                        *strength,
-                    )),
+                    CaseKind::Library(e) => {
+                        Some(library.expected_shift(&lab, &data.record.calibrate_on, *e, *strength))
+                    }
                     _ => None,
                 },
             }
