@@ -100,7 +100,6 @@ pub struct Effects {
     /// with a moment up to μr·R̄·Fn (R̄ = R1·R2/(R1 + R2); stiffness ks·R̄²) — the grain
     /// interlock that round disks lack. 0.05–0.5 spans smooth to strongly interlocked grains.
     /// Default None.
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub rolling_resistance: Option<f64>,
 }
 
