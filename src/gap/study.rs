@@ -447,8 +447,9 @@ pub enum CaseKind {
 
 impl CaseKind {
     /// Every class, in the order the self-test numbers its cases. Rolling resistance, the
-    /// library's newest effect, comes last so that the cases of the others keep their numbers
-    /// (and their cached runs) from before it joined.
+    /// library's newest effect, comes last so that the cases of the others keep their numbers,
+    /// and so their strength draws and seeds, from before it joined: a case k is the same case
+    /// in every self-test of one seed.
     pub fn all() -> Vec<CaseKind> {
         let mut v = vec![CaseKind::None];
         v.extend(
