@@ -2,7 +2,7 @@
 //!
 //! A lab record is a RON file (`assets/lab/heishan.ron` is the example, documented field by
 //! field): any subset of scalar results, each a value with an optional standard deviation,
-//! strengths at confining stresses, and optionally the UCS test's stress–strain curve and its
+//! strengths at confining stresses, and optionally the UCS tests' stress–strain curves and their
 //! crack map as CSV files beside the record. A missing standard deviation takes the default of
 //! `default_sd`, chosen as the typical scatter of one rock's specimens (ISRM suggested methods
 //! and the granite literature): UCS 5 %, E 8 %, ν 0.03, tensile strength 10 %, CI and CD 10 %,
@@ -50,7 +50,7 @@ pub struct LabRecord {
     #[serde(default)]
     pub source: String,
     /// How many specimens each scalar value is the mean of (its `sd` is then the spread of one
-    /// specimen, as a lab reports it); the crack map holds the cracks of all of them, the curve
+    /// specimen, as a lab reports it); the crack map holds the cracks of all of them, each curve
     /// is one specimen's. Default 1.
     #[serde(default = "LabRecord::default_specimens")]
     pub specimens: usize,
@@ -82,6 +82,11 @@ pub struct LabRecord {
     /// `axial_strain` (fraction, compression positive) and `stress_mpa`. Default None.
     #[serde(default)]
     pub curve: Option<String>,
+    /// More UCS curves, one CSV per specimen, each as `curve`. With several curves the curve
+    /// observables are the median over them (one specimen's long unstable stage does not move
+    /// a median of five). Default empty.
+    #[serde(default)]
+    pub curves: Vec<String>,
     /// The UCS specimens' crack map (all `specimens` of them): a CSV file with columns `x`, `y`
     /// (position as a fraction of the specimen's width and height, from its lower left corner),
     /// `angle_deg` and `kind` (`tensile` or `shear`). Default None.
@@ -193,6 +198,15 @@ impl LabRecord {
                 "None".into(),
                 "tensile and confined strengths are judged relative to the UCS: give it",
             );
+        }
+        for (k, name) in self.curves.iter().enumerate() {
+            if name.trim().is_empty() {
+                return bad(
+                    &format!("curves[{k}]"),
+                    format!("{name:?}"),
+                    "must name a CSV file",
+                );
+            }
         }
         for (k, name) in self.calibrate_on.iter().enumerate() {
             if !["ucs_mpa", "young_gpa"].contains(&name.as_str()) {

@@ -244,7 +244,8 @@ enum GapAction {
         #[arg(long)]
         out: PathBuf,
         /// The reduced self-test (CI): ~450 particles, 2 seeds, 1 tuning + 2 scoring cases per
-        /// class. The full one: 1100 particles, 3 seeds, 2 + 3 per class (30 scoring cases).
+        /// class, 3 specimens a record. The full one: 1100 particles, 3 seeds, 2 + 3 per class
+        /// (30 scoring cases), 5 specimens a record.
         #[arg(long)]
         quick: bool,
         /// Base scene (default: the built-in Heishan granite of Table 1).
@@ -1970,18 +1971,19 @@ fn cmd_gap_selftest(
     if let Some(s) = seed {
         base.seed = s;
     }
-    let per_class = if quick { (1, 2) } else { (2, 3) };
-    let classes = rockdem::gap::study::CaseKind::all().len();
-    let total = options.seeds * rockdem::gap::LIBRARY_CONFIGS
-        + 2
-        + classes * (per_class.0 + per_class.1) * rockdem::gap::study::CASE_SPECIMENS;
+    let plan = if quick {
+        rockdem::gap::study::SelftestPlan::quick()
+    } else {
+        rockdem::gap::study::SelftestPlan::full()
+    };
+    let total = options.seeds * rockdem::gap::LIBRARY_CONFIGS + 2 + plan.case_runs();
     let bar = runs_bar(quiet, total, "gap self-test");
     let progress = |name: &str| {
         bar.inc(1);
         bar.set_message(name.to_string());
     };
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    let report = rockdem::gap::study::run_selftest(&base, dir, options, per_class, &progress)?;
+    let report = rockdem::gap::study::run_selftest(&base, dir, options, plan, &progress)?;
     bar.finish_and_clear();
     rockdem::gap::report::write_selftest(dir, &report)?;
     println!(

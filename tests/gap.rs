@@ -35,6 +35,10 @@ fn bad_lab_records_fail_with_status_2_and_the_place() {
             "LabRecord(version: 1, ucs_mpa: Some((value: 132.3)), curve: Some(\"missing.csv\"))",
             vec!["missing.csv"],
         ),
+        (
+            "LabRecord(version: 1, ucs_mpa: Some((value: 132.3)), curves: [\"c.csv\", \" \"])",
+            vec!["lab.ron", "curves[1]", "must name a CSV file"],
+        ),
     ];
     for (text, expected) in cases {
         let lab = work.join("lab.ron");
@@ -164,6 +168,14 @@ fn the_reduced_selftest_scores_blind_cases() {
         assert_eq!(c["expected_shift"].is_f64(), effect, "{c}");
     }
     assert_eq!(report["detectability"].as_array().unwrap().len(), 7 * 3);
+    // The tuning grid is reported whole, and the chosen pair is its best on the tuning cases.
+    let grid = report["tuning_grid"].as_array().unwrap();
+    assert_eq!(grid.len(), 6 * 6);
+    let best = grid
+        .iter()
+        .map(|g| g[2].as_f64().unwrap())
+        .fold(0.0, f64::max);
+    assert_eq!(report["tuning_accuracy"].as_f64().unwrap(), best);
     for c in cases {
         let dir = out
             .join("cases")
@@ -183,11 +195,15 @@ fn the_reduced_selftest_scores_blind_cases() {
         ] {
             assert!(!record.to_lowercase().contains(word), "{word} in {record}");
         }
-        assert!(dir.join("truth.json").exists() && dir.join("curve.csv").exists());
+        // Every specimen's curve (3 in the reduced test), and the case's evidence.
+        for f in ["truth.json", "curve_0.csv", "curve_2.csv", "diagnosis.json"] {
+            assert!(dir.join(f).exists(), "{f} in {}", dir.display());
+        }
+        assert!(record.contains("curve_2.csv"), "{record}");
     }
     // The reduced self-test is a check of the pipeline, not the figure of merit (that is the
     // full one in the README): it must still beat chance over 10 classes (10 %) clearly.
     assert!(top1 >= 0.2, "top-1 {top1}");
     let md = std::fs::read_to_string(out.join("selftest.md")).unwrap();
-    assert!(md.contains("Confusion matrix"));
+    assert!(md.contains("Confusion matrix") && md.contains("## Tuning"));
 }

@@ -18,15 +18,17 @@
 //! **Noise.** Each observable's residual is z = (sim − lab)/√(σ_lab² + σ_sim²·(1 + 1/n)): the
 //! lab's uncertainty (given, or the documented default), and the model's own seed-to-seed spread
 //! σ_sim over n seeds (a lab specimen is one realisation of the rock, as one seed is of the
-//! model; the mean of n seeds adds σ_sim²/n). A residual is beyond noise when |z| exceeds
-//! `Thresholds::z_significant`.
+//! model; the mean of n seeds adds σ_sim²/n). The curve stages are medians over specimens and
+//! seeds, not means (their spread has a long tail), with the variance of a median. A residual is
+//! beyond noise when |z| exceeds `Thresholds::z_significant` corrected for the number of
+//! residuals judged together (`family_z`: 2.5 for one observable is 3.3 for fourteen).
 //!
 //! **Attribution.** Each effect of the library has been run at three strengths; the observables
 //! are interpolated piecewise-linearly in the effect's strength (between the base and the grid),
 //! and the strength that minimises χ² = Σ z² over the held-out observables is taken. Candidates
 //! are ranked by χ² + 2·(parameters fitted) (Akaike's penalty: one per effect, none for the base);
-//! the winner must beat the base by `Thresholds::min_improvement` and leave no residual beyond
-//! noise. It is named even when no single residual was beyond noise (several small shifts, each
+//! the winner must beat the base by `Thresholds::min_improvement` and leave nothing beyond
+//! noise (no residual, and its χ² within the χ²(k − 1) quantile). It is named even when no single residual was beyond noise (several small shifts, each
 //! in the direction the effect predicts, are evidence together). Otherwise a record beyond noise
 //! — one residual, or the base's χ² beyond the χ²(k) quantile at the same significance — is
 //! "unexplained", and one within noise has "no significant gap". Confidence is the winner's Akaike weight
@@ -129,6 +131,11 @@ pub const OBSERVABLES: &[Observable] = &[
         stage: "failure pattern",
         what: "fraction of the cracks that are tensile",
     },
+    Observable {
+        name: "tensile_crack_alignment",
+        stage: "failure pattern",
+        what: "mean cos 2α of the tensile cracks, α from the loading axis (1: all axial splits, 0: no preferred direction)",
+    },
 ];
 
 /// The observable called `name`.
@@ -203,9 +210,51 @@ pub fn crack_observables(cracks: &[MapCrack], out: &mut Observables) {
     }
     let n = cracks.len() as f64;
     let near = cracks.iter().filter(|c| c.y < 0.2 || c.y > 0.8).count() as f64;
-    let tensile = cracks.iter().filter(|c| c.tensile).count() as f64;
+    let tensile: Vec<&MapCrack> = cracks.iter().filter(|c| c.tensile).collect();
     out.insert("cracks_near_platens".into(), near / n);
-    out.insert("tensile_crack_fraction".into(), tensile / n);
+    out.insert("tensile_crack_fraction".into(), tensile.len() as f64 / n);
+    if !tensile.is_empty() {
+        // α = angle_deg − 90° (the loading axis is vertical); cos 2α is the 2D orientation
+        // order of undirected segments.
+        let order = tensile
+            .iter()
+            .map(|c| (2.0 * (c.angle_deg - 90.0).to_radians()).cos())
+            .sum::<f64>()
+            / tensile.len() as f64;
+        out.insert("tensile_crack_alignment".into(), order);
+    }
+}
+
+/// Whether an observable is taken as a median over specimens (and seeds) rather than a mean:
+/// the curve stages, whose spread over specimens has a long tail (now and then one specimen's
+/// unstable stage is several times the others').
+pub fn is_median_observable(name: &str) -> bool {
+    name.starts_with("curve_")
+}
+
+/// How many specimens' worth of mean a median of `n` normal values is worth: n over the
+/// variance of the median relative to the mean's (exact for n ≤ 5: 1, 1, 1.346, 1.193, 1.434;
+/// π/2 beyond, its limit, which it approaches from below for odd n).
+pub fn median_effective_count(n: f64) -> f64 {
+    let factor = match n.round() as i64 {
+        i64::MIN..=2 => 1.0,
+        3 => 1.346,
+        4 => 1.193,
+        5 => 1.434,
+        _ => std::f64::consts::FRAC_PI_2,
+    };
+    n.max(1.0) / factor
+}
+
+/// The median of `v` (mean of the middle two for an even count); NaN when empty.
+pub fn median(v: &[f64]) -> f64 {
+    let mut v = v.to_vec();
+    v.sort_by(f64::total_cmp);
+    match v.len() {
+        0 => f64::NAN,
+        n if n % 2 == 1 => v[n / 2],
+        n => 0.5 * (v[n / 2 - 1] + v[n / 2]),
+    }
 }
 
 /// Writes the curve observables of `points` into `out`.
@@ -227,12 +276,12 @@ pub fn curve_observables(points: &[(f64, f64)], out: &mut Observables) {
 }
 
 /// A lab record as observables: values, standard deviations (per specimen) and the number of
-/// specimens each value averages (the record's `specimens` for scalars and the crack map, which
-/// holds every specimen's cracks; 1 for the curve, which is one specimen's). The curve and crack
-/// map are parsed by the caller.
+/// specimens each value is worth (the record's `specimens` for scalars and the crack map, which
+/// holds every specimen's cracks; for the curve stages, the median over the curves, what a
+/// median of that many is worth). The curves and crack map are parsed by the caller.
 pub fn lab_observables(
     record: &LabRecord,
-    curve: Option<&[(f64, f64)]>,
+    curves: &[Vec<(f64, f64)>],
     cracks: Option<&[MapCrack]>,
 ) -> LabObservables {
     let mut v = Observables::new();
@@ -282,8 +331,26 @@ pub fn lab_observables(
         }
     }
     let mut extra = Observables::new();
-    if let Some(c) = curve {
-        curve_observables(c, &mut extra);
+    let per_curve: Vec<Observables> = curves
+        .iter()
+        .map(|c| {
+            let mut o = Observables::new();
+            curve_observables(c, &mut o);
+            o
+        })
+        .collect();
+    let mut curve_counts = Observables::new();
+    for name in per_curve.iter().flat_map(|o| o.keys()) {
+        if extra.contains_key(name) {
+            continue;
+        }
+        let v: Vec<f64> = per_curve
+            .iter()
+            .filter_map(|o| o.get(name))
+            .copied()
+            .collect();
+        extra.insert(name.clone(), median(&v));
+        curve_counts.insert(name.clone(), median_effective_count(v.len() as f64));
     }
     if let Some(m) = cracks {
         crack_observables(m, &mut extra);
@@ -291,15 +358,18 @@ pub fn lab_observables(
     for (name, value) in &extra {
         // Curve stages and crack fractions: absolute defaults (normalised strain, fractions).
         let s = crate::lab::default_sd(name).0;
-        let s = if name.starts_with("cracks") || name.ends_with("fraction") {
+        let s = if name.starts_with("cracks")
+            || name.ends_with("fraction")
+            || name.ends_with("alignment")
+        {
             0.05
         } else {
             s
         };
         put(name, *value, s);
     }
-    for name in extra.keys().filter(|n| n.starts_with("curve")) {
-        specimens.insert(name.clone(), 1.0);
+    for (name, count) in curve_counts {
+        specimens.insert(name, count);
     }
     LabObservables {
         value: v,
@@ -322,7 +392,8 @@ pub fn confinement_ratio(record: &LabRecord) -> Option<f64> {
     record.confined.first().map(|c| c.sigma3_mpa / u)
 }
 
-/// Mean and sample standard deviation of each observable over seeds.
+/// Mean (the median for the curve stages, see `is_median_observable`) and sample standard
+/// deviation of each observable over seeds.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Sample {
     pub mean: Observables,
@@ -347,6 +418,11 @@ impl Sample {
                 continue;
             }
             let (m, s) = crate::dfn::mean_sd(&v);
+            let m = if is_median_observable(name) {
+                median(&v)
+            } else {
+                m
+            };
             mean.insert(name.clone(), m);
             sd.insert(name.clone(), if s.is_finite() { s } else { 0.0 });
         }
@@ -541,14 +617,13 @@ impl Library {
             sd: lab.sd.clone(),
             specimens: lab.specimens.clone(),
         };
-        let t = Thresholds::default();
         chi2(&residuals(
             &record,
             &self.base.mean,
             &self.base.sd,
             self.base.n,
             calibrated,
-            &t,
+            f64::INFINITY,
         ))
     }
 }
@@ -627,19 +702,24 @@ pub struct Diagnosis {
     pub held_out: usize,
     /// The base's held-out χ² above which the residuals together are beyond noise.
     pub chi2_limit: f64,
+    /// The |z| above which one residual is beyond noise: `Thresholds::z_significant` for the
+    /// whole family of held-out residuals (`family_z`).
+    pub z_limit: f64,
     pub before: Vec<Residual>,
     /// Candidates, best first.
     pub ranking: Vec<Candidate>,
     pub thresholds: Thresholds,
 }
 
+/// The residuals of `sim` (mean, sd over `n` seeds) against `lab`; those past `z_limit` are
+/// beyond noise.
 pub(crate) fn residuals(
     lab: &LabObservables,
     sim: &Observables,
     sim_sd: &Observables,
     n: usize,
     calibrated: &[String],
-    t: &Thresholds,
+    z_limit: f64,
 ) -> Vec<Residual> {
     let mut out = Vec::new();
     for o in OBSERVABLES {
@@ -649,7 +729,13 @@ pub(crate) fn residuals(
         let ls = lab.sd.get(o.name).copied().unwrap_or(0.0);
         let ss = sim_sd.get(o.name).copied().unwrap_or(0.0);
         let m = lab.specimens.get(o.name).copied().unwrap_or(1.0).max(1.0);
-        let var = (ls * ls + ss * ss) / m + ss * ss / n.max(1) as f64;
+        let n = n.max(1) as f64;
+        let n = if is_median_observable(o.name) {
+            median_effective_count(n)
+        } else {
+            n
+        };
+        let var = (ls * ls + ss * ss) / m + ss * ss / n;
         let z = (s - l) / var.sqrt().max(1e-12);
         let calibration = calibrated.iter().any(|c| c == o.name);
         out.push(Residual {
@@ -660,12 +746,32 @@ pub(crate) fn residuals(
             sim: s,
             sim_sd: ss,
             z,
-            beyond_noise: !calibration && z.abs() > t.z_significant,
+            beyond_noise: !calibration && z.abs() > z_limit,
             structural: None,
             calibration,
         });
     }
     out
+}
+
+/// The |z| one of `k` residuals must pass for the record to be beyond noise at the level that
+/// |z| > `z` sets for a single residual (Šidák: the chance that any of k independent normal
+/// residuals passes it is the two-sided tail of `z`). With 14 held-out observables, 2.5
+/// becomes 3.32: otherwise one residual of a correct model in six would pass 2.5 by chance.
+pub fn family_z(z: f64, k: usize) -> f64 {
+    let tail = |x: f64| libm::erfc(x / std::f64::consts::SQRT_2);
+    let p1 = tail(z);
+    let pk = -libm::expm1(libm::log1p(-p1) / k.max(1) as f64);
+    let (mut lo, mut hi) = (0.0, 40.0);
+    for _ in 0..100 {
+        let mid = 0.5 * (lo + hi);
+        if tail(mid) > pk {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
 }
 
 /// The χ² of `k` degrees of freedom exceeded with the one-sided normal tail probability of
@@ -724,7 +830,13 @@ pub fn diagnose(
     let base = &library.base;
     // The base as it is: its calibration rows show how close the calibration came (they are
     // not judged); every other row is the same with or without `on_lab`.
-    let mut before = residuals(lab, &base.mean, &base.sd, base.n, calibrated, t);
+    let judged = OBSERVABLES
+        .iter()
+        .filter(|o| lab.value.contains_key(o.name) && base.mean.contains_key(o.name))
+        .filter(|o| !calibrated.iter().any(|c| c == o.name))
+        .count();
+    let z_limit = family_z(t.z_significant, judged);
+    let mut before = residuals(lab, &base.mean, &base.sd, base.n, calibrated, z_limit);
     // Structural or tuning: the knobs may move within ±2 sd of the lab's E and UCS.
     let span = |name: &str| {
         lab.value
@@ -765,7 +877,7 @@ pub fn diagnose(
             let x = lo + (hi - lo) * k as f64 / 60.0;
             let m = on_lab(&interpolate(&means, x));
             let sd = interpolate(&sds, x);
-            let r = residuals(lab, &m, &sd, base.n, calibrated, t);
+            let r = residuals(lab, &m, &sd, base.n, calibrated, z_limit);
             let c = chi2(&r);
             if best.as_ref().is_none_or(|b| c < b.2) {
                 best = Some((x, r, c));
@@ -803,12 +915,16 @@ pub fn diagnose(
     // quantile at the same significance as |z| > z_significant).
     let chi2_limit = chi2_quantile(held_out, t.z_significant);
     let any_gap = before.iter().any(|r| r.beyond_noise) || base_c.chi2 > chi2_limit;
+    // What the winner may leave: χ² of k − 1 degrees of freedom (one parameter fitted).
+    let fit_limit = chi2_quantile(held_out.saturating_sub(1), t.z_significant);
     let (verdict, confidence) = match best_effect {
         // An effect explains the record far better than the base and leaves nothing beyond
-        // noise: named, even where no single residual was beyond noise on its own.
+        // noise, one residual at a time or all together: named, even where no single residual
+        // was beyond noise on its own.
         Some(b)
             if base_c.score - b.score >= t.min_improvement
-                && !b.residuals.iter().any(|r| r.beyond_noise) =>
+                && !b.residuals.iter().any(|r| r.beyond_noise)
+                && b.chi2 <= fit_limit =>
         {
             (
                 Verdict::Effect {
@@ -827,6 +943,7 @@ pub fn diagnose(
         confidence,
         held_out,
         chi2_limit,
+        z_limit,
         before,
         ranking,
         thresholds: *t,
@@ -876,6 +993,83 @@ mod tests {
                 "k = {k}: {q} against {exact}"
             );
         }
+    }
+
+    /// Šidák's correction against its closed form: for one residual it is the identity; for
+    /// ten at a family-wise 5 % the per-residual level is 1 − 0.95^(1/10) = 0.005116, whose
+    /// two-sided normal quantile is 2.7996 (tables).
+    #[test]
+    fn family_z_is_sidaks_correction() {
+        assert!((family_z(2.5, 1) - 2.5).abs() < 1e-9);
+        assert!((family_z(1.959964, 10) - 2.7996).abs() < 1e-3);
+        assert!(family_z(2.5, 14) > 3.3 && family_z(2.5, 14) < 3.35);
+    }
+
+    /// The median's worth against the exact small-sample variances of the normal median, and
+    /// the median itself.
+    #[test]
+    fn medians_and_what_they_are_worth() {
+        assert_eq!(median(&[3.0, 1.0, 2.0]), 2.0);
+        assert_eq!(median(&[4.0, 1.0, 2.0, 3.0]), 2.5);
+        assert!(median(&[]).is_nan());
+        assert_eq!(median_effective_count(1.0), 1.0);
+        assert_eq!(median_effective_count(2.0), 2.0);
+        assert!((median_effective_count(5.0) - 5.0 / 1.434).abs() < 1e-12);
+        assert!((median_effective_count(101.0) - 101.0 / std::f64::consts::FRAC_PI_2).abs() < 1e-9);
+    }
+
+    /// Five curves, one with a long unstable stage: the record's stages are the median's (the
+    /// odd curve does not move them) and count for 5/1.434 specimens; scalars count for 5.
+    #[test]
+    fn several_curves_give_median_stages() {
+        let e = 10e9;
+        let curve = |extra: f64| -> Vec<(f64, f64)> {
+            let mut c: Vec<(f64, f64)> = (0..=80)
+                .map(|k| (k as f64 * 1e-4, e * k as f64 * 1e-4))
+                .collect();
+            // From 80 % to the peak at 100 MPa: the line's strain plus `extra`.
+            for k in 1..=20 {
+                let f = k as f64 / 20.0;
+                c.push((0.008 + f * (0.002 + extra), 80e6 + f * 20e6));
+            }
+            c.extend((1..30).map(|k| (0.01 + extra + k as f64 * 1e-4, 100e6 - k as f64 * 2e6)));
+            c
+        };
+        let curves = vec![curve(0.0), curve(0.0), curve(3e-3), curve(0.0), curve(0.0)];
+        let record = LabRecord::from_ron_str(
+            "LabRecord(version: 1, specimens: 5, ucs_mpa: Some((value: 100.0)))",
+            "r.ron",
+        )
+        .unwrap();
+        let lab = lab_observables(&record, &curves, None);
+        let unstable = lab.value["curve_unstable"];
+        assert!(unstable.abs() < 0.02, "{unstable}");
+        assert!((lab.specimens["curve_unstable"] - 5.0 / 1.434).abs() < 1e-12);
+        assert_eq!(lab.specimens["ucs_mpa"], 5.0);
+        // One curve alone (the odd one) shows its 3e-3·E/UCS = 0.3 of extra strain.
+        let lab = lab_observables(&record, &curves[2..3], None);
+        assert!((lab.value["curve_unstable"] - 0.3).abs() < 0.02);
+        assert_eq!(lab.specimens["curve_unstable"], 1.0);
+    }
+
+    /// Tensile cracks all along the load axis have alignment 1, all across it −1, at 45° 0;
+    /// shear cracks do not count.
+    #[test]
+    fn tensile_crack_alignment_reads_the_orientation() {
+        let crack = |angle_deg: f64, tensile: bool| MapCrack {
+            x: 0.5,
+            y: 0.5,
+            angle_deg,
+            tensile,
+        };
+        let alignment = |cracks: &[MapCrack]| {
+            let mut o = Observables::new();
+            crack_observables(cracks, &mut o);
+            o["tensile_crack_alignment"]
+        };
+        assert!((alignment(&[crack(90.0, true), crack(0.0, false)]) - 1.0).abs() < 1e-12);
+        assert!((alignment(&[crack(0.0, true), crack(179.9, true)]) + 1.0).abs() < 1e-4);
+        assert!(alignment(&[crack(45.0, true), crack(135.0, true)]).abs() < 1e-12);
     }
 
     fn obs(pairs: &[(&str, f64)]) -> Observables {

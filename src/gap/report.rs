@@ -96,7 +96,7 @@ fn verdict_sentence(r: &GapReport) -> String {
     match d.verdict {
         Verdict::NoSignificantGap => format!(
             "No significant gap: on the {} held-out observable(s) the calibrated model stays within the noise of the lab and of its own seeds (every |z| ≤ {}, held-out χ² {:.1} within its limit {:.1}).",
-            d.held_out, d.thresholds.z_significant, r.chi2_before, d.chi2_limit
+            d.held_out, fmt(d.z_limit), r.chi2_before, d.chi2_limit
         ),
         Verdict::Effect { effect, strength } => format!(
             "The calibrated model departs from the lab in {}. Best explained by **{}** ({} = {:.3}): held-out χ² {:.1} → {:.1}{}.",
@@ -146,8 +146,11 @@ pub fn write_gap(dir: &Path, r: &GapReport) -> Result<()> {
     writeln!(md, "## Where: residuals of the calibrated base model\n")?;
     writeln!(
         md,
-        "z = (model − lab)/√((σ_lab² + σ_model²)/m + σ_model²/n): σ_lab the lab's per-specimen sd, m the specimens its value averages, σ_model the model's seed-to-seed spread, n = {} seeds. Beyond noise when |z| > {}. \"Structural\": moving the calibration knobs within ±2 sd of the lab's UCS and E cannot remove it. The calibration rows show how close the calibrated model came.\n",
-        r.seeds, d.thresholds.z_significant
+        "z = (model − lab)/√((σ_lab² + σ_model²)/m + σ_model²/n): σ_lab the lab's per-specimen sd, m the specimens its value averages, σ_model the model's seed-to-seed spread, n = {} seeds (curve stages: medians, m and n what a median of that many is worth). Beyond noise when |z| > {} ({} for one observable, corrected for the {} judged together). \"Structural\": moving the calibration knobs within ±2 sd of the lab's UCS and E cannot remove it. The calibration rows show how close the calibrated model came.\n",
+        r.seeds,
+        fmt(d.z_limit),
+        d.thresholds.z_significant,
+        d.held_out
     )?;
     writeln!(
         md,
@@ -261,7 +264,7 @@ fn residuals_png(path: &Path, r: &GapReport) -> Result<()> {
         .map(|x| x.z.abs())
         .chain(r.after.iter().flatten().map(|x| x.z.abs()))
         .filter(|v| v.is_finite())
-        .fold(d.thresholds.z_significant * 1.5, f64::max)
+        .fold(d.z_limit * 1.5, f64::max)
         .min(50.0);
     let mut chart = ChartBuilder::on(&root)
         .caption(
@@ -314,7 +317,7 @@ fn residuals_png(path: &Path, r: &GapReport) -> Result<()> {
     }
     let red = RGBColor(200, 30, 30);
     for s in [-1.0, 1.0] {
-        let z = s * d.thresholds.z_significant;
+        let z = s * d.z_limit;
         chart
             .draw_series(std::iter::once(PathElement::new(
                 [(z, 0.0), (z, n as f64)],
@@ -467,9 +470,14 @@ fn curves_png(path: &Path, curves: &[(String, Vec<(f64, f64)>)]) -> Result<()> {
 pub struct SelftestReport {
     pub particles: usize,
     pub seeds: usize,
+    /// Specimens per synthetic record.
+    pub specimens: usize,
     pub cases: Vec<CaseResult>,
     pub thresholds: Thresholds,
     pub tuning_accuracy: f64,
+    /// Accuracy on the tuning cases at each grid point: (|z| for one observable, improvement,
+    /// accuracy).
+    pub tuning_grid: Vec<(f64, f64, f64)>,
     pub scoring_cases: usize,
     pub top1_accuracy: f64,
     /// Of the scoring cases made with a library effect: correctly named.
@@ -577,6 +585,8 @@ impl SelftestReport {
             detectable_cases: scoring.iter().filter(|c| detectable(c)).count(),
             detectable_accuracy: frac(&detectable, &|c| c.correct),
             detectability: Vec::new(),
+            tuning_grid: Vec::new(),
+            specimens: 0,
             cases,
         }
     }
@@ -601,12 +611,12 @@ pub fn write_selftest(dir: &Path, r: &SelftestReport) -> Result<()> {
     )?;
     writeln!(
         md,
-        "Thresholds chosen on the {} tuning cases (accuracy there {:.0} %): |z| > {}, improvement ≥ {}. The scoring cases were not used to choose them. Each case: {} specimens of fresh seeds, made with the effect at a random strength within the library's range, the record (their mean values with the documented measurement noise, one curve, all their cracks) written to disk; the diagnosis reads only the record. {} library runs, ~{} particles, {} seeds; {:.0} s in all.\n",
+        "Thresholds chosen on the {} tuning cases (accuracy there {:.0} %): |z| > {} for one observable (corrected for the number judged together), improvement ≥ {}. The scoring cases were not used to choose them. Each case: {} specimens of fresh seeds, made with the effect at a random strength within the library's range, the record (their mean values with the documented measurement noise, every specimen's curve, all their cracks) written to disk; the diagnosis reads only the record. {} library runs, ~{} particles, {} seeds; {:.0} s in all.\n",
         r.cases.iter().filter(|c| c.tuning).count(),
         100.0 * r.tuning_accuracy,
         r.thresholds.z_significant,
         r.thresholds.min_improvement,
-        super::study::CASE_SPECIMENS,
+        r.specimens,
         r.library_runs,
         r.particles,
         r.seeds,
@@ -637,6 +647,49 @@ pub fn write_selftest(dir: &Path, r: &SelftestReport) -> Result<()> {
                 .collect::<Vec<_>>()
                 .join(" | ")
         )?;
+    }
+    if !r.tuning_grid.is_empty() {
+        writeln!(md, "\n## Tuning\n")?;
+        writeln!(
+            md,
+            "Accuracy on the tuning cases at each threshold pair (rows: |z| for one observable; columns: improvement needed to name an effect). The chosen pair is in bold.\n"
+        )?;
+        let mut ms: Vec<f64> = r.tuning_grid.iter().map(|g| g.1).collect();
+        ms.dedup();
+        ms.sort_by(f64::total_cmp);
+        ms.dedup();
+        writeln!(
+            md,
+            "| \\|z\\| \\ improvement | {} |",
+            ms.iter()
+                .map(|m| format!("{m}"))
+                .collect::<Vec<_>>()
+                .join(" | ")
+        )?;
+        writeln!(md, "|---|{}", "---|".repeat(ms.len()))?;
+        let mut zs: Vec<f64> = r.tuning_grid.iter().map(|g| g.0).collect();
+        zs.sort_by(f64::total_cmp);
+        zs.dedup();
+        for z in zs {
+            let cells: Vec<String> = ms
+                .iter()
+                .map(|m| {
+                    let a = r
+                        .tuning_grid
+                        .iter()
+                        .find(|g| g.0 == z && g.1 == *m)
+                        .map(|g| g.2)
+                        .unwrap_or(f64::NAN);
+                    let text = format!("{:.0} %", 100.0 * a);
+                    if z == r.thresholds.z_significant && *m == r.thresholds.min_improvement {
+                        format!("**{text}**")
+                    } else {
+                        text
+                    }
+                })
+                .collect();
+            writeln!(md, "| {z} | {} |", cells.join(" | "))?;
+        }
     }
     writeln!(md, "\n## Detectability\n")?;
     writeln!(

@@ -62,6 +62,15 @@ pub struct ProgrammeRun {
     pub key: u64,
 }
 
+impl ProgrammeRun {
+    /// Recomputes the observables derived from the stored curve and crack map, so that a run
+    /// cached by a build that knew fewer of them serves a build that knows more.
+    pub fn refresh_derived(&mut self) {
+        super::curve_observables(&self.curve, &mut self.observables);
+        super::crack_observables(&self.cracks, &mut self.observables);
+    }
+}
+
 /// A fingerprint of what a programme run depends on (FNV-1a over the scene and programme as
 /// JSON), so that a cache entry under a reused name is never taken for a different run.
 pub fn run_key(scene: &Scene, p: &Programme) -> u64 {
@@ -175,8 +184,9 @@ impl Runner<'_> {
                 .map(|(name, scene, p)| {
                     let path = runs.join(format!("{name}.json"));
                     if let Ok(text) = std::fs::read_to_string(&path) {
-                        if let Ok(run) = serde_json::from_str::<ProgrammeRun>(&text) {
+                        if let Ok(mut run) = serde_json::from_str::<ProgrammeRun>(&text) {
                             if run.key == run_key(scene, p) {
+                                run.refresh_derived();
                                 (self.progress)(name);
                                 return Ok(run);
                             }
@@ -292,10 +302,11 @@ pub fn library_from(runs: &[ProgrammeRun], seeds: usize) -> Library {
     }
 }
 
-/// A lab record with its curve and crack map, as read from files.
+/// A lab record with its curves and crack map, as read from files.
 pub struct LabData {
     pub record: LabRecord,
-    pub curve: Option<Vec<(f64, f64)>>,
+    /// `curve` first, then `curves`.
+    pub curves: Vec<Vec<(f64, f64)>>,
     pub cracks: Option<Vec<MapCrack>>,
 }
 
@@ -317,13 +328,11 @@ impl LabData {
             })?;
             Ok((text, shown))
         };
-        let curve = match &record.curve {
-            Some(name) => {
-                let (text, shown) = read(name)?;
-                Some(lab::parse_curve(&text, &shown)?)
-            }
-            None => None,
-        };
+        let mut curves = Vec::new();
+        for name in record.curve.iter().chain(&record.curves) {
+            let (text, shown) = read(name)?;
+            curves.push(lab::parse_curve(&text, &shown)?);
+        }
         let cracks = match &record.crack_map {
             Some(name) => {
                 let (text, shown) = read(name)?;
@@ -333,13 +342,13 @@ impl LabData {
         };
         Ok(LabData {
             record,
-            curve,
+            curves,
             cracks,
         })
     }
 
     pub fn observables(&self) -> super::LabObservables {
-        lab_observables(&self.record, self.curve.as_deref(), self.cracks.as_deref())
+        lab_observables(&self.record, &self.curves, self.cracks.as_deref())
     }
 
     pub fn programme(&self) -> Programme {
@@ -511,14 +520,14 @@ impl CaseKind {
 }
 
 /// A synthetic lab record from the runs of `runs.len()` specimens: each scalar the mean over the
-/// specimens of the value with the measurement noise of its default uncertainty; the curve of
-/// the first specimen (with 0.3 % of the UCS of noise on each point). The crack map (written by
-/// the caller) holds every specimen's cracks.
+/// specimens of the value with the measurement noise of its default uncertainty; every
+/// specimen's curve (with 0.3 % of the UCS of noise on each point), named `curve_J.csv`. The
+/// crack map (written by the caller) holds every specimen's cracks.
 pub fn synthetic_record(
     runs: &[ProgrammeRun],
     confinement_ratio: f64,
     rng: &mut impl Rng,
-) -> (LabRecord, Vec<(f64, f64)>) {
+) -> (LabRecord, Vec<Vec<(f64, f64)>>) {
     let m = runs.len().max(1);
     let mut noisy = |name: &str, key: &str, scale_by_ucs: bool| -> Option<f64> {
         let mut sum = 0.0;
@@ -552,7 +561,8 @@ pub fn synthetic_record(
         cd_mpa: measured(cd),
         ae_peak_stress_mpa: measured(ae),
         confined: Vec::new(),
-        curve: Some("curve.csv".into()),
+        curve: None,
+        curves: (0..m).map(|j| format!("curve_{j}.csv")).collect(),
         crack_map: Some("cracks.csv".into()),
         calibrate_on: vec!["ucs_mpa".into(), "young_gpa".into()],
     };
@@ -579,12 +589,16 @@ pub fn synthetic_record(
         });
     }
     let point_noise = Normal::new(0.0, 0.003 * ucs_true * MPA).unwrap();
-    let curve = runs[0]
-        .curve
+    let curves = runs
         .iter()
-        .map(|&(e, s)| (e, s + point_noise.sample(rng)))
+        .map(|r| {
+            r.curve
+                .iter()
+                .map(|&(e, s)| (e, s + point_noise.sample(rng)))
+                .collect()
+        })
         .collect();
-    (record, curve)
+    (record, curves)
 }
 
 /// One scored self-test case.
@@ -675,35 +689,71 @@ pub fn diagnose_cases(
         .collect()
 }
 
-/// The thresholds that score best on the tuning cases (ties: the more conservative, larger
-/// ones), from a grid.
+/// The grid the tuning searches: |z| for one observable, and the improvement to name an effect.
+pub const TUNING_Z: [f64; 6] = [2.0, 2.5, 3.0, 3.5, 4.0, 5.0];
+pub const TUNING_IMPROVEMENT: [f64; 6] = [0.0, 1.0, 2.0, 4.0, 6.0, 10.0];
+
+/// The thresholds that score best on the tuning cases, their accuracy there, and the accuracy
+/// of every grid point (z, improvement, accuracy). Twenty cases leave many ties: among the
+/// best, the one whose grid neighbours score best on average (the middle of a plateau, not an
+/// edge that one case more would tip), then the larger, more conservative values.
 pub fn tune(
     cases: &[(usize, CaseKind, f64, u64, bool, LabData)],
     library: &Library,
-) -> (Thresholds, f64) {
+) -> (Thresholds, f64, Vec<(f64, f64, f64)>) {
     let tuning: Vec<_> = cases.iter().filter(|c| c.4).collect();
-    let mut best = (Thresholds::default(), -1.0);
-    for z in [2.0, 2.5, 3.0, 3.5, 4.0, 5.0] {
-        for m in [2.0, 4.0, 6.0, 10.0, 15.0] {
-            let t = Thresholds {
+    let labs: Vec<_> = tuning.iter().map(|c| c.5.observables()).collect();
+    let accuracy = |t: &Thresholds| {
+        let correct = tuning
+            .iter()
+            .zip(&labs)
+            .filter(|((_, kind, _, _, _, data), lab)| {
+                let d = diagnose(lab, &data.record.calibrate_on, library, t);
+                d.verdict.label() == kind.expected()
+            })
+            .count();
+        correct as f64 / tuning.len().max(1) as f64
+    };
+    let (nz, nm) = (TUNING_Z.len(), TUNING_IMPROVEMENT.len());
+    let mut acc = vec![vec![0.0; nm]; nz];
+    for (i, &z) in TUNING_Z.iter().enumerate() {
+        for (j, &m) in TUNING_IMPROVEMENT.iter().enumerate() {
+            acc[i][j] = accuracy(&Thresholds {
                 z_significant: z,
                 min_improvement: m,
-            };
-            let correct = tuning
-                .iter()
-                .filter(|(_, kind, _, _, _, data)| {
-                    let lab = data.observables();
-                    let d = diagnose(&lab, &data.record.calibrate_on, library, &t);
-                    d.verdict.label() == kind.expected()
-                })
-                .count();
-            let acc = correct as f64 / tuning.len().max(1) as f64;
-            if acc >= best.1 {
-                best = (t, acc);
+            });
+        }
+    }
+    let neighbours = |i: usize, j: usize| {
+        let mut v = Vec::new();
+        for (di, dj) in [(-1i32, 0i32), (1, 0), (0, -1), (0, 1)] {
+            let (a, b) = (i as i32 + di, j as i32 + dj);
+            if a >= 0 && b >= 0 && (a as usize) < nz && (b as usize) < nm {
+                v.push(acc[a as usize][b as usize]);
+            }
+        }
+        v.iter().sum::<f64>() / v.len().max(1) as f64
+    };
+    let mut best = (0, 0);
+    for i in 0..nz {
+        for j in 0..nm {
+            let (bi, bj) = best;
+            let key = (acc[i][j], neighbours(i, j));
+            let best_key = (acc[bi][bj], neighbours(bi, bj));
+            if key >= best_key {
+                best = (i, j);
             }
         }
     }
-    best
+    let grid = (0..nz)
+        .flat_map(|i| (0..nm).map(move |j| (i, j)))
+        .map(|(i, j)| (TUNING_Z[i], TUNING_IMPROVEMENT[j], acc[i][j]))
+        .collect();
+    let thresholds = Thresholds {
+        z_significant: TUNING_Z[best.0],
+        min_improvement: TUNING_IMPROVEMENT[best.1],
+    };
+    (thresholds, acc[best.0][best.1], grid)
 }
 
 /// The random draws of case `k`: its strength draw and its noise stream, from the self-test
@@ -717,8 +767,42 @@ pub fn case_seed(base: &Scene, k: usize) -> u64 {
     base.seed.wrapping_add(100_000 + 17 * k as u64)
 }
 
-/// Specimens per synthetic record: five of each test, as the ISRM suggested methods ask for.
-pub const CASE_SPECIMENS: usize = 5;
+/// How many blind cases the self-test makes and how big each record is.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SelftestPlan {
+    /// Cases per class the thresholds are tuned on.
+    pub tuning: usize,
+    /// Cases per class that are scored.
+    pub scoring: usize,
+    /// Specimens per synthetic record (of each test).
+    pub specimens: usize,
+}
+
+impl SelftestPlan {
+    /// The full self-test: 2 tuning and 3 scoring cases per class (30 scored over 10 classes),
+    /// five specimens of each test per record, as the ISRM suggested methods ask for.
+    pub fn full() -> Self {
+        Self {
+            tuning: 2,
+            scoring: 3,
+            specimens: 5,
+        }
+    }
+
+    /// The reduced one (CI): 1 tuning and 2 scoring cases per class, three specimens each.
+    pub fn quick() -> Self {
+        Self {
+            tuning: 1,
+            scoring: 2,
+            specimens: 3,
+        }
+    }
+
+    /// Programmes the cases run.
+    pub fn case_runs(&self) -> usize {
+        CaseKind::all().len() * (self.tuning + self.scoring) * self.specimens
+    }
+}
 
 /// The whole diagnosis of a lab record against a scene, with its report.
 pub fn run_gap(
@@ -759,7 +843,7 @@ pub fn run_gap(
         .map(|c| c.chi2)
         .unwrap_or(f64::NAN);
     let mut curves = Vec::new();
-    if let Some(c) = &data.curve {
+    if let Some(c) = data.curves.first() {
         curves.push(("lab".to_string(), super::report::normalised(c)));
     }
     curves.push((
@@ -785,7 +869,7 @@ pub fn run_gap(
             &library.base.sd,
             sample.n,
             &data.record.calibrate_on,
-            &options.thresholds,
+            d.z_limit,
         );
         chi2_after_rerun = Some(super::chi2(&r));
         chi2_after_fit = d
@@ -838,7 +922,7 @@ pub fn run_selftest(
     base: &Scene,
     dir: &Path,
     options: &GapOptions,
-    per_class: (usize, usize),
+    plan: SelftestPlan,
     progress: &(dyn Fn(&str) + Sync),
 ) -> Result<super::report::SelftestReport> {
     let t0 = std::time::Instant::now();
@@ -861,17 +945,17 @@ pub fn run_selftest(
     let mut specs = Vec::new();
     let mut k = 0;
     for kind in CaseKind::all() {
-        for j in 0..per_class.0 + per_class.1 {
+        for j in 0..plan.tuning + plan.scoring {
             let mut rng = case_rng(base.seed, k);
             let (mut scene, strength) = kind.apply(&base, rng.random::<f64>());
             scene.seed = case_seed(&base, k);
-            specs.push((k, kind, strength, scene.seed, j < per_class.0, scene));
+            specs.push((k, kind, strength, scene.seed, j < plan.tuning, scene));
             k += 1;
         }
     }
     let mut all_jobs = jobs.clone();
     for s in &specs {
-        for j in 0..CASE_SPECIMENS {
+        for j in 0..plan.specimens {
             let mut scene = s.5.clone();
             scene.seed = s.3.wrapping_add(j as u64);
             all_jobs.push((format!("case_{:03}_{j}", s.0), scene, programme));
@@ -880,12 +964,14 @@ pub fn run_selftest(
     let runs = runner.run_all(&all_jobs)?;
     let library = library_from(&runs[..jobs.len()], options.seeds);
     let mut cases = Vec::new();
-    for (spec, run) in specs.iter().zip(runs[jobs.len()..].chunks(CASE_SPECIMENS)) {
+    for (spec, run) in specs.iter().zip(runs[jobs.len()..].chunks(plan.specimens)) {
         let case_dir = dir.join("cases").join(format!("{:03}", spec.0));
         std::fs::create_dir_all(&case_dir)?;
         let mut rng = case_rng(base.seed ^ 0xA5A5, spec.0);
-        let (record, curve) = synthetic_record(run, CONFINEMENT, &mut rng);
-        std::fs::write(case_dir.join("curve.csv"), lab::curve_csv(&curve))?;
+        let (record, curves) = synthetic_record(run, CONFINEMENT, &mut rng);
+        for (name, curve) in record.curves.iter().zip(&curves) {
+            std::fs::write(case_dir.join(name), lab::curve_csv(curve))?;
+        }
         let cracks: Vec<MapCrack> = run.iter().flat_map(|r| r.cracks.iter().copied()).collect();
         std::fs::write(case_dir.join("cracks.csv"), lab::crack_map_csv(&cracks))?;
         std::fs::write(case_dir.join("lab.ron"), record.to_ron_string())?;
@@ -897,8 +983,22 @@ pub fn run_selftest(
         let data = LabData::read(&case_dir.join("lab.ron"))?;
         cases.push((spec.0, spec.1, spec.2, spec.3, spec.4, data));
     }
-    let (thresholds, tuning_accuracy) = tune(&cases, &library);
+    let (thresholds, tuning_accuracy, tuning_grid) = tune(&cases, &library);
     let results = diagnose_cases(&cases, &library, &thresholds);
+    // Each case's evidence beside its record: the residuals before and every candidate's after.
+    for (case, _, _, _, _, data) in &cases {
+        let d = diagnose(
+            &data.observables(),
+            &data.record.calibrate_on,
+            &library,
+            &thresholds,
+        );
+        let path = dir
+            .join("cases")
+            .join(format!("{case:03}"))
+            .join("diagnosis.json");
+        crate::output::write_json(&path, &d)?;
+    }
     let mut report = super::report::SelftestReport::new(
         results,
         thresholds,
@@ -908,6 +1008,8 @@ pub fn run_selftest(
         jobs.len(),
         t0.elapsed().as_secs_f64(),
     );
+    report.tuning_grid = tuning_grid;
+    report.specimens = plan.specimens;
     // How visible each library strength is to a record like the cases' (the first one's
     // uncertainties: every case record has the same observables and default sds).
     if let Some(first) = cases.first() {
