@@ -255,6 +255,14 @@ enum GapAction {
         /// of blind cases. Default: the scene's.
         #[arg(long)]
         seed: Option<u64>,
+        /// Tuning cases per class (default 2; 1 with --quick). The library's runs in DIR/runs
+        /// are reused by a self-test of the same seed with other counts.
+        #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+        tuning: Option<u64>,
+        /// Scored cases per class (default 3; 2 with --quick): 10 classes, so 2 gives the
+        /// 20 blind cases the aim asks for at the least.
+        #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+        scoring: Option<u64>,
         #[command(flatten)]
         options: GapArgs,
     },
@@ -526,15 +534,26 @@ fn main() {
                 quick,
                 scene,
                 seed,
+                tuning,
+                scoring,
                 options,
-            }) => cmd_gap_selftest(
-                scene.as_deref(),
-                *seed,
-                out,
-                &options.options(*quick),
-                *quick,
-                cli.quiet,
-            ),
+            }) => {
+                let mut plan = if *quick {
+                    rockdem::gap::study::SelftestPlan::quick()
+                } else {
+                    rockdem::gap::study::SelftestPlan::full()
+                };
+                plan.tuning = tuning.map_or(plan.tuning, |n| n as usize);
+                plan.scoring = scoring.map_or(plan.scoring, |n| n as usize);
+                cmd_gap_selftest(
+                    scene.as_deref(),
+                    *seed,
+                    out,
+                    &options.options(*quick),
+                    plan,
+                    cli.quiet,
+                )
+            }
             None => match (lab, scene, out) {
                 (Some(lab), Some(scene), Some(out)) => {
                     cmd_gap(lab, scene, out, &options.options(false), cli.quiet)
@@ -1960,7 +1979,7 @@ fn cmd_gap_selftest(
     seed: Option<u64>,
     dir: &Path,
     options: &rockdem::gap::study::GapOptions,
-    quick: bool,
+    plan: rockdem::gap::study::SelftestPlan,
     quiet: bool,
 ) -> Result<()> {
     let mut base = match scene {
@@ -1971,11 +1990,6 @@ fn cmd_gap_selftest(
     if let Some(s) = seed {
         base.seed = s;
     }
-    let plan = if quick {
-        rockdem::gap::study::SelftestPlan::quick()
-    } else {
-        rockdem::gap::study::SelftestPlan::full()
-    };
     let total = options.seeds * rockdem::gap::LIBRARY_CONFIGS + 2 + plan.case_runs();
     let bar = runs_bar(quiet, total, "gap self-test");
     let progress = |name: &str| {
