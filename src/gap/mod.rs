@@ -28,8 +28,9 @@
 //! and the strength that minimises χ² = Σ z² over the held-out observables is taken. Candidates
 //! are ranked by χ² + 2·(parameters fitted) (Akaike's penalty: one per effect, none for the base);
 //! the winner must beat the base by `Thresholds::min_improvement` and leave nothing beyond
-//! noise (no residual, and its χ² within the χ²(k − 1) quantile). It is named even when no single residual was beyond noise (several small shifts, each
-//! in the direction the effect predicts, are evidence together). Otherwise a record beyond noise
+//! noise (no residual, and its χ² within the χ²(k − 1) quantile). It is named even when no
+//! single residual was beyond noise (several small shifts, each in the direction the effect
+//! predicts, are evidence together). Otherwise a record beyond noise
 //! — one residual, or the base's χ² beyond the χ²(k) quantile at the same significance — is
 //! "unexplained", and one within noise has "no significant gap". Confidence is the winner's Akaike weight
 //! exp(−score/2)/Σ exp(−score/2) among all candidates.
