@@ -831,12 +831,14 @@ pub fn diagnose(
     let base = &library.base;
     // The base as it is: its calibration rows show how close the calibration came (they are
     // not judged); every other row is the same with or without `on_lab`.
-    let judged = OBSERVABLES
+    // The held-out observables: those both sides have, less the calibration ones (the rows of
+    // `residuals` that are judged).
+    let held_out = OBSERVABLES
         .iter()
         .filter(|o| lab.value.contains_key(o.name) && base.mean.contains_key(o.name))
         .filter(|o| !calibrated.iter().any(|c| c == o.name))
         .count();
-    let z_limit = family_z(t.z_significant, judged);
+    let z_limit = family_z(t.z_significant, held_out);
     let mut before = residuals(lab, &base.mean, &base.sd, base.n, calibrated, z_limit);
     // Structural or tuning: the knobs may move within ±2 sd of the lab's E and UCS.
     let span = |name: &str| {
@@ -856,7 +858,7 @@ pub fn diagnose(
             .unwrap_or(0.0);
         r.structural = Some((r.sim - r.lab).abs() > reach);
     }
-    let held_out = before.iter().filter(|r| !r.calibration).count();
+    debug_assert_eq!(held_out, before.iter().filter(|r| !r.calibration).count());
     let mut ranking = vec![Candidate {
         effect: None,
         strength: None,

@@ -655,7 +655,6 @@ pub fn write_selftest(dir: &Path, r: &SelftestReport) -> Result<()> {
             "Accuracy on the tuning cases at each threshold pair (rows: |z| for one observable; columns: improvement needed to name an effect). The chosen pair is in bold.\n"
         )?;
         let mut ms: Vec<f64> = r.tuning_grid.iter().map(|g| g.1).collect();
-        ms.dedup();
         ms.sort_by(f64::total_cmp);
         ms.dedup();
         writeln!(

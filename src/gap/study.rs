@@ -261,7 +261,7 @@ pub fn library_from(runs: &[ProgrammeRun], seeds: usize) -> Library {
     // Median of χ²(d)/d (Wilson–Hilferty), the factor between a typical sample variance and σ².
     let median_factor = (1.0 - 2.0 / (9.0 * d)).powi(3);
     for name in base.mean.keys() {
-        let mut v: Vec<f64> = std::iter::once(&base)
+        let v: Vec<f64> = std::iter::once(&base)
             .chain(entries.iter().map(|e| &e.2))
             .filter_map(|s| s.sd.get(name))
             .map(|sd| sd * sd)
@@ -269,13 +269,7 @@ pub fn library_from(runs: &[ProgrammeRun], seeds: usize) -> Library {
         if v.is_empty() {
             continue;
         }
-        v.sort_by(f64::total_cmp);
-        let median = if v.len() % 2 == 1 {
-            v[v.len() / 2]
-        } else {
-            0.5 * (v[v.len() / 2 - 1] + v[v.len() / 2])
-        };
-        pooled.insert(name.clone(), (median / median_factor).sqrt());
+        pooled.insert(name.clone(), (super::median(&v) / median_factor).sqrt());
     }
     let mut base = base;
     base.sd = pooled.clone();
@@ -644,12 +638,13 @@ pub fn judge(d: &Diagnosis) -> (String, f64, f64) {
     (d.verdict.label(), before, after)
 }
 
-/// Diagnoses the case records in `cases` (the LabData read back from disk) with thresholds `t`.
+/// Diagnoses the case records in `cases` (the LabData read back from disk) with thresholds `t`:
+/// each case's scored result and its whole diagnosis.
 pub fn diagnose_cases(
     cases: &[(usize, CaseKind, f64, u64, bool, LabData)],
     library: &Library,
     t: &Thresholds,
-) -> Vec<CaseResult> {
+) -> Vec<(CaseResult, Diagnosis)> {
     cases
         .iter()
         .map(|(case, kind, strength, seed, tuning, data)| {
@@ -665,7 +660,7 @@ pub fn diagnose_cases(
                 .collect();
             largest.sort_by(|a, b| b.1.abs().total_cmp(&a.1.abs()));
             largest.truncate(3);
-            CaseResult {
+            let result = CaseResult {
                 case: *case,
                 kind: *kind,
                 strength: *strength,
@@ -684,7 +679,8 @@ pub fn diagnose_cases(
                     }
                     _ => None,
                 },
-            }
+            };
+            (result, d)
         })
         .collect()
 }
@@ -984,20 +980,15 @@ pub fn run_selftest(
         cases.push((spec.0, spec.1, spec.2, spec.3, spec.4, data));
     }
     let (thresholds, tuning_accuracy, tuning_grid) = tune(&cases, &library);
-    let results = diagnose_cases(&cases, &library, &thresholds);
-    // Each case's evidence beside its record: the residuals before and every candidate's after.
-    for (case, _, _, _, _, data) in &cases {
-        let d = diagnose(
-            &data.observables(),
-            &data.record.calibrate_on,
-            &library,
-            &thresholds,
-        );
+    let mut results = Vec::new();
+    for (result, d) in diagnose_cases(&cases, &library, &thresholds) {
+        // Each case's evidence beside its record: the residuals before, every candidate's after.
         let path = dir
             .join("cases")
-            .join(format!("{case:03}"))
+            .join(format!("{:03}", result.case))
             .join("diagnosis.json");
         crate::output::write_json(&path, &d)?;
+        results.push(result);
     }
     let mut report = super::report::SelftestReport::new(
         results,
