@@ -176,6 +176,9 @@ fn the_reduced_selftest_scores_blind_cases() {
         .map(|g| g[2].as_f64().unwrap())
         .fold(0.0, f64::max);
     assert_eq!(report["tuning_accuracy"].as_f64().unwrap(), best);
+    // An effect may be named on at most the 20 % of no-effect records the aim allows.
+    let alarm = report["thresholds"]["false_alarm"].as_f64().unwrap();
+    assert!(alarm > 0.0 && alarm <= 0.2, "{alarm}");
     for c in cases {
         let dir = out
             .join("cases")
@@ -199,6 +202,12 @@ fn the_reduced_selftest_scores_blind_cases() {
         for f in ["truth.json", "curve_0.csv", "curve_2.csv", "diagnosis.json"] {
             assert!(dir.join(f).exists(), "{f} in {}", dir.display());
         }
+        // The naming limit was simulated for the record: finite, never below zero.
+        let d: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("diagnosis.json")).unwrap())
+                .unwrap();
+        let limit = d["improvement_limit"].as_f64().unwrap();
+        assert!(limit.is_finite() && limit >= 0.0, "{limit}");
         assert!(record.contains("curve_2.csv"), "{record}");
     }
     // The reduced self-test is a check of the pipeline, not the figure of merit (that is the

@@ -25,15 +25,21 @@
 //!
 //! **Attribution.** Each effect of the library has been run at three strengths; the observables
 //! are interpolated piecewise-linearly in the effect's strength (between the base and the grid),
-//! and the strength that minimises χ² = Σ z² over the held-out observables is taken. Candidates
-//! are ranked by χ² + 2·(parameters fitted) (Akaike's penalty: one per effect, none for the base);
-//! the winner must beat the base by `Thresholds::min_improvement` and leave nothing beyond
-//! noise (no residual, and its χ² within the χ²(k − 1) quantile). It is named even when no
-//! single residual was beyond noise (several small shifts, each in the direction the effect
-//! predicts, are evidence together). Otherwise a record beyond noise
-//! — one residual, or the base's χ² beyond the χ²(k) quantile at the same significance — is
-//! "unexplained", and one within noise has "no significant gap". Confidence is the winner's Akaike weight
-//! exp(−score/2)/Σ exp(−score/2) among all candidates.
+//! and the strength that minimises χ² = Σ z² over the held-out observables is taken. How much
+//! fitting fits of pure noise is not left to rules of thumb: the record's own uncertainties are
+//! used to simulate a thousand records without an effect (the model's specimens scattering
+//! together as the library's runs do, plus the lab's noise). Each effect's penalty is twice
+//! what its fit takes off χ² on them on average — its effective number of parameters, as in
+//! Akaike's 2 per parameter, which it equals for a parameter free to move the fit either way —
+//! and candidates are ranked by χ² + penalty (the base: none). The winner is named only if it
+//! undercuts the base by more than the best effect does on all but `Thresholds::false_alarm`
+//! of those records — a parametric-bootstrap likelihood-ratio test. It must also
+//! leave nothing beyond noise (no residual, and its χ² within the χ²(k − 1) quantile). It is
+//! named even when no single residual was beyond noise (several small shifts, each in the
+//! direction the effect predicts, are evidence together). Otherwise a record beyond noise — one
+//! residual, or the base's χ² beyond the χ²(k) quantile at the same significance — is
+//! "unexplained", and one within noise has "no significant gap". Confidence is the winner's
+//! Akaike weight exp(−score/2)/Σ exp(−score/2) among all candidates.
 
 pub mod report;
 pub mod study;
@@ -581,6 +587,11 @@ pub struct Library {
     /// Change of each observable per unit ln(stiffness knob) and per unit ln(strength knob),
     /// from one seed re-run with each knob × 1.25: how far re-calibration could move it.
     pub sensitivity: Vec<(String, f64, f64)>,
+    /// Each run's departure from its configuration's mean, × √(s/(s − 1)) for s seeds (so that
+    /// their spread is the seed-to-seed one), over the configurations that keep the base's
+    /// particle size: samples of how the observables of one specimen scatter together.
+    #[serde(default)]
+    pub deviations: Vec<Observables>,
 }
 
 impl Library {
@@ -599,8 +610,8 @@ impl Library {
     /// How visible `effect` at `strength` is to a record with the uncertainties of `lab`: the
     /// held-out χ² of the base against a noise-free record made with the effect (the library's
     /// interpolated means). The naming rule asks an effect to undercut the base's score by
-    /// `min_improvement` after its own penalty of 2, so below `min_improvement + 2` an effect
-    /// cannot be named even without noise.
+    /// `Diagnosis::improvement_limit` after its own penalty (`Candidate::penalty`), so below
+    /// their sum an effect cannot be named even without noise.
     pub fn expected_shift(
         &self,
         lab: &LabObservables,
@@ -634,8 +645,10 @@ impl Library {
 pub struct Thresholds {
     /// |z| above which a residual is beyond noise.
     pub z_significant: f64,
-    /// How much an effect's score must undercut the base's to be named.
-    pub min_improvement: f64,
+    /// The share of records with no effect in them on which an effect may be named: the best
+    /// effect must undercut the base by more than it does on all but this share of simulated
+    /// records without an effect (`null_improvements`).
+    pub false_alarm: f64,
 }
 
 impl Default for Thresholds {
@@ -643,7 +656,7 @@ impl Default for Thresholds {
     fn default() -> Self {
         Self {
             z_significant: 3.0,
-            min_improvement: 6.0,
+            false_alarm: 0.1,
         }
     }
 }
@@ -672,7 +685,11 @@ pub struct Candidate {
     pub effect: Option<Effect>,
     pub strength: Option<f64>,
     pub chi2: f64,
+    /// χ² + `penalty`.
     pub score: f64,
+    /// What fitting the effect's strength earns on records without an effect (`Null`); 0 for
+    /// the base.
+    pub penalty: f64,
     pub weight: f64,
     pub residuals: Vec<Residual>,
 }
@@ -706,6 +723,10 @@ pub struct Diagnosis {
     /// The |z| above which one residual is beyond noise: `Thresholds::z_significant` for the
     /// whole family of held-out residuals (`family_z`).
     pub z_limit: f64,
+    /// How far the best effect's score must undercut the base's for it to be named: the
+    /// (1 − `Thresholds::false_alarm`) quantile of that improvement on simulated records
+    /// without an effect (`null_improvements`), at least 0.
+    pub improvement_limit: f64,
     pub before: Vec<Residual>,
     /// Candidates, best first.
     pub ranking: Vec<Candidate>,
@@ -729,15 +750,7 @@ pub(crate) fn residuals(
         };
         let ls = lab.sd.get(o.name).copied().unwrap_or(0.0);
         let ss = sim_sd.get(o.name).copied().unwrap_or(0.0);
-        let m = lab.specimens.get(o.name).copied().unwrap_or(1.0).max(1.0);
-        let n = n.max(1) as f64;
-        let n = if is_median_observable(o.name) {
-            median_effective_count(n)
-        } else {
-            n
-        };
-        let var = (ls * ls + ss * ss) / m + ss * ss / n;
-        let z = (s - l) / var.sqrt().max(1e-12);
+        let z = (s - l) / residual_var(lab, o.name, ss, n).sqrt().max(1e-12);
         let calibration = calibrated.iter().any(|c| c == o.name);
         out.push(Residual {
             observable: o.name.into(),
@@ -753,6 +766,25 @@ pub(crate) fn residuals(
         });
     }
     out
+}
+
+/// The variance of a residual of `name` whose model spread is `ss` over `n` seeds: the lab's
+/// and the model's spread over the lab's specimens, and the model's mean over n seeds (a median
+/// counts for fewer, `median_effective_count`).
+fn residual_var(lab: &LabObservables, name: &str, ss: f64, n: usize) -> f64 {
+    let ls = lab.sd.get(name).copied().unwrap_or(0.0);
+    let m = lab.specimens.get(name).copied().unwrap_or(1.0).max(1.0);
+    (ls * ls + ss * ss) / m + ss * ss / seeds_worth(name, n)
+}
+
+/// What the model's value of `name` over `n` seeds counts for: n for a mean, less for a median.
+fn seeds_worth(name: &str, n: usize) -> f64 {
+    let n = n.max(1) as f64;
+    if is_median_observable(name) {
+        median_effective_count(n)
+    } else {
+        n
+    }
 }
 
 /// The |z| one of `k` residuals must pass for the record to be beyond noise at the level that
@@ -810,6 +842,217 @@ fn interpolate(points: &[(f64, &Observables)], x: f64) -> Observables {
     out
 }
 
+/// Strengths tried along each effect's axis, between the base and the strongest grid point.
+const FIT_STEPS: usize = 60;
+
+/// Simulated no-effect records behind `Diagnosis::improvement_limit`.
+pub const NULL_RECORDS: usize = 1000;
+
+/// The library laid out for fitting records with the uncertainties of one lab record: the
+/// held-out observables (name, the base's mean, the residual variance), and along each effect's
+/// axis its interpolated means and variances of them.
+struct Profiles {
+    held: Vec<(&'static str, f64, f64)>,
+    lines: Vec<Line>,
+}
+
+struct Line {
+    effect: Effect,
+    x: Vec<f64>,
+    mean: Vec<Vec<f64>>,
+    var: Vec<Vec<f64>>,
+}
+
+impl Profiles {
+    fn new(lab: &LabObservables, calibrated: &[String], library: &Library) -> Profiles {
+        let base = &library.base;
+        let held: Vec<(&'static str, f64, f64)> = OBSERVABLES
+            .iter()
+            .filter(|o| lab.value.contains_key(o.name) && !calibrated.iter().any(|c| c == o.name))
+            .filter_map(|o| {
+                let m = *base.mean.get(o.name)?;
+                let ss = base.sd.get(o.name).copied().unwrap_or(0.0);
+                Some((o.name, m, residual_var(lab, o.name, ss, base.n)))
+            })
+            .collect();
+        let mut lines = Vec::new();
+        for effect in Effect::ALL {
+            let points = library.points(effect);
+            if points.len() < 2 {
+                continue;
+            }
+            let means: Vec<(f64, &Observables)> = points.iter().map(|p| (p.0, p.1)).collect();
+            let sds: Vec<(f64, &Observables)> = points.iter().map(|p| (p.0, p.2)).collect();
+            let (lo, hi) = (points[0].0, points[points.len() - 1].0);
+            let mut line = Line {
+                effect,
+                x: Vec::new(),
+                mean: Vec::new(),
+                var: Vec::new(),
+            };
+            for k in 0..=FIT_STEPS {
+                let x = lo + (hi - lo) * k as f64 / FIT_STEPS as f64;
+                let (m, sd) = (interpolate(&means, x), interpolate(&sds, x));
+                line.x.push(x);
+                line.mean.push(
+                    held.iter()
+                        .map(|h| m.get(h.0).copied().unwrap_or(h.1))
+                        .collect(),
+                );
+                line.var.push(
+                    held.iter()
+                        .map(|h| {
+                            residual_var(lab, h.0, sd.get(h.0).copied().unwrap_or(0.0), base.n)
+                        })
+                        .collect(),
+                );
+            }
+            lines.push(line);
+        }
+        Profiles { held, lines }
+    }
+
+    fn base_chi2(&self, y: &[f64]) -> f64 {
+        self.held
+            .iter()
+            .zip(y)
+            .map(|(h, y)| (h.1 - y).powi(2) / h.2.max(1e-300))
+            .sum()
+    }
+
+    /// The point of `line` with the least χ² against `y`, and that χ².
+    fn best(line: &Line, y: &[f64]) -> (usize, f64) {
+        let mut best = (0, f64::INFINITY);
+        for (k, (m, v)) in line.mean.iter().zip(&line.var).enumerate() {
+            let c: f64 = m
+                .iter()
+                .zip(v)
+                .zip(y)
+                .map(|((m, v), y)| (m - y).powi(2) / v.max(1e-300))
+                .sum();
+            if c < best.1 {
+                best = (k, c);
+            }
+        }
+        best
+    }
+
+    /// How far each line undercuts the base's χ² on `y` at its best point.
+    fn reductions(&self, y: &[f64]) -> Vec<f64> {
+        let base = self.base_chi2(y);
+        self.lines
+            .iter()
+            .map(|l| base - Self::best(l, y).1)
+            .collect()
+    }
+}
+
+/// What the simulated no-effect records say: how far the best effect undercuts the base on
+/// each, its penalty paid (sorted), and each effect's penalty.
+struct Null {
+    improvements: Vec<f64>,
+    /// Per line of `Profiles`: 2 × its mean reduction of χ² on records without an effect — its
+    /// effective number of parameters, doubled as Akaike's penalty is (for one parameter that
+    /// moves the fit freely it is 2, for one that can only move it one way 1, for a line whose
+    /// points carry noise of their own more).
+    penalties: Vec<f64>,
+}
+
+/// The best effect's improvement over the base on `NULL_RECORDS` simulated records without an
+/// effect, sorted. This is how much the library's effects fit of pure noise: one parameter
+/// each, seven effects, library points that carry seed noise of their own (a new resolution is
+/// a new packing), and specimens whose observables scatter together (a strong packing has a
+/// low σt/UCS and a high confinement gain at once). A record is the base's means plus the
+/// model's scatter over the record's specimens and over the base's seeds — sums of the
+/// library's own departures (`Library::deviations`, standardised), so they scatter together as
+/// the model's specimens do — plus the lab's measurement noise, each scaled to its share of the
+/// residual variance. Without deviations the model's scatter is drawn independent normal.
+/// Deterministic: a fixed stream.
+fn null_improvements(profiles: &Profiles, lab: &LabObservables, library: &Library) -> Null {
+    use rand::{Rng, SeedableRng};
+    use rand_distr::{Distribution, StandardNormal};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x6E55_0F9A);
+    let base = &library.base;
+    // Per held-out observable: the sds of the model's share over specimens, of its share over
+    // the base's seeds, and of the lab's share.
+    let shares: Vec<(f64, f64, f64)> = profiles
+        .held
+        .iter()
+        .map(|h| {
+            let ss = base.sd.get(h.0).copied().unwrap_or(0.0);
+            let ls = lab.sd.get(h.0).copied().unwrap_or(0.0);
+            let m = lab.specimens.get(h.0).copied().unwrap_or(1.0).max(1.0);
+            let n = seeds_worth(h.0, base.n);
+            (ss / m.sqrt(), ss / n.sqrt(), ls / m.sqrt())
+        })
+        .collect();
+    // The deviations standardised per observable, kept where they have every one.
+    let pool: Vec<Vec<f64>> = library
+        .deviations
+        .iter()
+        .filter_map(|d| {
+            profiles
+                .held
+                .iter()
+                .map(|h| d.get(h.0).copied().filter(|v| v.is_finite()))
+                .collect()
+        })
+        .collect();
+    let scale: Vec<f64> = (0..profiles.held.len())
+        .map(|i| {
+            let v = pool.iter().map(|d| d[i] * d[i]).sum::<f64>() / pool.len().max(1) as f64;
+            1.0 / v.sqrt().max(1e-300)
+        })
+        .collect();
+    // A unit-variance draw of the model's scatter: the mean of `k` pooled deviations × √k.
+    let k = 5;
+    let scatter = |rng: &mut rand_chacha::ChaCha8Rng, out: &mut Vec<f64>| {
+        out.clear();
+        if pool.len() < 10 {
+            out.extend((0..scale.len()).map(|_| -> f64 { StandardNormal.sample(&mut *rng) }));
+            return;
+        }
+        out.resize(scale.len(), 0.0);
+        for _ in 0..k {
+            let d = &pool[rng.random_range(0..pool.len())];
+            for (o, (d, s)) in out.iter_mut().zip(d.iter().zip(&scale)) {
+                *o += d * s / (k as f64).sqrt();
+            }
+        }
+    };
+    let (mut a, mut b) = (Vec::new(), Vec::new());
+    let mut y = vec![0.0; profiles.held.len()];
+    let reductions: Vec<Vec<f64>> = (0..NULL_RECORDS)
+        .map(|_| {
+            scatter(&mut rng, &mut a);
+            scatter(&mut rng, &mut b);
+            for (i, (y, h)) in y.iter_mut().zip(&profiles.held).enumerate() {
+                let g: f64 = StandardNormal.sample(&mut rng);
+                let (sm, sn, sl) = shares[i];
+                *y = h.1 + sm * a[i] + sn * b[i] + sl * g;
+            }
+            profiles.reductions(&y)
+        })
+        .collect();
+    let penalties: Vec<f64> = (0..profiles.lines.len())
+        .map(|l| 2.0 * reductions.iter().map(|r| r[l]).sum::<f64>() / NULL_RECORDS as f64)
+        .collect();
+    let mut improvements: Vec<f64> = reductions
+        .iter()
+        .map(|r| {
+            r.iter()
+                .zip(&penalties)
+                .map(|(r, p)| r - p)
+                .fold(f64::NEG_INFINITY, f64::max)
+        })
+        .collect();
+    improvements.sort_by(f64::total_cmp);
+    Null {
+        improvements,
+        penalties,
+    }
+}
+
 /// The diagnosis of lab observables (with their sds) against the library.
 pub fn diagnose(
     lab: &LabObservables,
@@ -864,38 +1107,34 @@ pub fn diagnose(
         strength: None,
         chi2: chi2(&before),
         score: chi2(&before),
+        penalty: 0.0,
         weight: 0.0,
         residuals: before.clone(),
     }];
-    for effect in Effect::ALL {
-        let points = library.points(effect);
-        if points.len() < 2 {
-            continue;
-        }
+    let profiles = Profiles::new(lab, calibrated, library);
+    let y: Vec<f64> = profiles.held.iter().map(|h| lab.value[h.0]).collect();
+    let null = null_improvements(&profiles, lab, library);
+    for (line, penalty) in profiles.lines.iter().zip(&null.penalties) {
+        let points = library.points(line.effect);
         let means: Vec<(f64, &Observables)> = points.iter().map(|p| (p.0, p.1)).collect();
         let sds: Vec<(f64, &Observables)> = points.iter().map(|p| (p.0, p.2)).collect();
-        let (lo, hi) = (points[0].0, points[points.len() - 1].0);
-        let mut best: Option<(f64, Vec<Residual>, f64)> = None;
-        for k in 0..=60 {
-            let x = lo + (hi - lo) * k as f64 / 60.0;
-            let m = on_lab(&interpolate(&means, x));
-            let sd = interpolate(&sds, x);
-            let r = residuals(lab, &m, &sd, base.n, calibrated, z_limit);
-            let c = chi2(&r);
-            if best.as_ref().is_none_or(|b| c < b.2) {
-                best = Some((x, r, c));
-            }
-        }
-        let (x, r, c) = best.expect("61 points tried");
+        let x = line.x[Profiles::best(line, &y).0];
+        let m = on_lab(&interpolate(&means, x));
+        let r = residuals(lab, &m, &interpolate(&sds, x), base.n, calibrated, z_limit);
+        let c = chi2(&r);
         ranking.push(Candidate {
-            effect: Some(effect),
-            strength: Some(effect.strength_at(x)),
+            effect: Some(line.effect),
+            strength: Some(line.effect.strength_at(x)),
             chi2: c,
-            score: c + 2.0,
+            score: c + penalty,
+            penalty: *penalty,
             weight: 0.0,
             residuals: r,
         });
     }
+    let null = &null.improvements;
+    let improvement_limit =
+        null[((1.0 - t.false_alarm) * null.len() as f64).ceil() as usize - 1].max(0.0);
     let min_score = ranking
         .iter()
         .map(|c| c.score)
@@ -925,7 +1164,7 @@ pub fn diagnose(
         // noise, one residual at a time or all together: named, even where no single residual
         // was beyond noise on its own.
         Some(b)
-            if base_c.score - b.score >= t.min_improvement
+            if base_c.score - b.score > improvement_limit
                 && !b.residuals.iter().any(|r| r.beyond_noise)
                 && b.chi2 <= fit_limit =>
         {
@@ -947,6 +1186,7 @@ pub fn diagnose(
         held_out,
         chi2_limit,
         z_limit,
+        improvement_limit,
         before,
         ranking,
         thresholds: *t,
@@ -1075,6 +1315,53 @@ mod tests {
         assert!(alignment(&[crack(45.0, true), crack(135.0, true)]).abs() < 1e-12);
     }
 
+    /// A library with one effect that moves one observable one way: on a record without an
+    /// effect its best fit removes that residual when it lies on the effect's side, so the
+    /// improvement is z² − 2 for z below 0 and −2 otherwise, and the limit at a false-alarm
+    /// share α is Φ⁻¹(α)² − 2: 0.706 at 5 %, 2.218 at 2 %. Tolerance: 1000 simulated records
+    /// estimate the quantile to ±0.22 (one sd), so 0.6.
+    #[test]
+    fn improvement_limit_is_the_no_effect_quantile() {
+        let sd = obs(&[("ci_ratio", 0.02), ("poisson", 0.01)]);
+        let sample = |m: Observables| Sample {
+            mean: m,
+            sd: sd.clone(),
+            n: 3,
+        };
+        let entries = Effect::Microcracks
+            .grid()
+            .iter()
+            .map(|&p| {
+                let shifted = obs(&[("ci_ratio", 0.8 - 10.0 * p), ("poisson", 0.2)]);
+                (Effect::Microcracks, p, sample(shifted))
+            })
+            .collect();
+        let library = Library {
+            base: sample(obs(&[("ci_ratio", 0.8), ("poisson", 0.2)])),
+            entries,
+            sensitivity: Vec::new(),
+            deviations: Vec::new(),
+        };
+        let lab = LabObservables {
+            value: obs(&[("ci_ratio", 0.8), ("poisson", 0.2)]),
+            sd: sd.clone(),
+            specimens: Observables::new(),
+        };
+        for (alpha, exact) in [(0.05, 0.706), (0.02, 2.218)] {
+            let t = Thresholds {
+                z_significant: 3.0,
+                false_alarm: alpha,
+            };
+            let d = diagnose(&lab, &[], &library, &t);
+            assert!(
+                (d.improvement_limit - exact).abs() < 0.6,
+                "α = {alpha}: {} against {exact}",
+                d.improvement_limit
+            );
+            assert_eq!(d.verdict, Verdict::NoSignificantGap);
+        }
+    }
+
     fn obs(pairs: &[(&str, f64)]) -> Observables {
         pairs.iter().map(|(k, v)| (k.to_string(), *v)).collect()
     }
@@ -1123,6 +1410,7 @@ mod tests {
             base: sample(base.clone()),
             entries,
             sensitivity: vec![("ci_ratio".into(), 0.0, 0.0)],
+            deviations: Vec::new(),
         };
         let lab_sd = obs(&[
             ("ci_ratio", 0.02),

@@ -185,23 +185,27 @@ pub fn write_gap(dir: &Path, r: &GapReport) -> Result<()> {
     writeln!(md, "## Which effect: candidates, best first\n")?;
     writeln!(
         md,
-        "Each effect fitted at its best strength (interpolated in the library); score = χ² + 2 per fitted parameter; weight = Akaike weight.\n"
+        "Each effect fitted at its best strength (interpolated in the library); score = χ² + the effect's penalty (twice what fitting its strength takes off χ² on average on records without an effect: its effective number of parameters × 2, as in Akaike's criterion); weight = Akaike weight. An effect is named only if it undercuts the base's score by more than {} — what the best effect does on all but {:.0} % of {} simulated records without an effect, with this record's uncertainties — and leaves no residual beyond noise.\n",
+        fmt(d.improvement_limit),
+        100.0 * d.thresholds.false_alarm,
+        super::NULL_RECORDS
     )?;
     writeln!(
         md,
-        "| candidate | fitted strength | χ² held out | score | weight | why it would matter |"
+        "| candidate | fitted strength | χ² held out | penalty | score | weight | why it would matter |"
     )?;
-    writeln!(md, "|---|---|---|---|---|---|")?;
+    writeln!(md, "|---|---|---|---|---|---|---|")?;
     for c in &d.ranking {
         writeln!(
             md,
-            "| {} | {} | {:.1} | {:.1} | {:.3} | {} |",
+            "| {} | {} | {:.1} | {:.2} | {:.1} | {:.3} | {} |",
             c.effect.map(|e| e.name()).unwrap_or("base (no effect)"),
             c.effect
                 .zip(c.strength)
                 .map(|(e, s)| format!("{} = {s:.3}", e.parameter()))
                 .unwrap_or_default(),
             c.chi2,
+            c.penalty,
             c.score,
             c.weight,
             c.effect.map(|e| e.explanation()).unwrap_or("")
@@ -358,7 +362,7 @@ fn ranking_png(path: &Path, d: &Diagnosis) -> Result<()> {
     root.fill(&WHITE).map_err(err)?;
     let mut chart = ChartBuilder::on(&root)
         .caption(
-            "candidates: Akaike weight (score = χ² + 2 per parameter)",
+            "candidates: Akaike weight (score = χ² + penalty)",
             ("sans-serif", 18),
         )
         .margin(12)
@@ -475,8 +479,8 @@ pub struct SelftestReport {
     pub cases: Vec<CaseResult>,
     pub thresholds: Thresholds,
     pub tuning_accuracy: f64,
-    /// Accuracy on the tuning cases at each grid point: (|z| for one observable, improvement,
-    /// accuracy).
+    /// Accuracy on the tuning cases at each grid point: (|z| for one observable, false-alarm
+    /// share, accuracy).
     pub tuning_grid: Vec<(f64, f64, f64)>,
     pub scoring_cases: usize,
     pub top1_accuracy: f64,
@@ -496,7 +500,8 @@ pub struct SelftestReport {
     pub library_runs: usize,
     pub wall_s: f64,
     /// Of the scoring effect cases whose true strength clears the naming margin without noise
-    /// (expected shift ≥ min_improvement + 2): how many, and the fraction named correctly.
+    /// (expected shift above its record's improvement limit + the penalty): how many, and the
+    /// fraction named correctly.
     pub detectable_cases: usize,
     pub detectable_accuracy: f64,
     /// Each library strength's expected shift: (effect, strength, held-out χ² against the base).
@@ -525,9 +530,12 @@ impl SelftestReport {
         let is_effect = |c: &CaseResult| matches!(c.kind, CaseKind::Library(_));
         let is_none = |c: &CaseResult| c.kind == CaseKind::None;
         let is_foreign =
-            |c: &CaseResult| matches!(c.kind, CaseKind::GrainFriction | CaseKind::BondShearRatio);
-        let margin = thresholds.min_improvement + 2.0;
-        let detectable = |c: &CaseResult| c.expected_shift.is_some_and(|s| s >= margin);
+            |c: &CaseResult| matches!(c.kind, CaseKind::StiffnessRatio | CaseKind::BondShearRatio);
+        let detectable = |c: &CaseResult| {
+            c.expected_shift
+                .zip(c.naming_margin)
+                .is_some_and(|(s, m)| s > m)
+        };
         let effect_names: Vec<String> = super::Effect::ALL
             .iter()
             .map(|e| e.name().to_string())
@@ -545,7 +553,7 @@ impl SelftestReport {
         // Rows in the report's order: none, the library's effects, the foreign changes.
         let mut rows = vec![CaseKind::None];
         rows.extend(super::Effect::ALL.iter().map(|e| CaseKind::Library(*e)));
-        rows.extend([CaseKind::GrainFriction, CaseKind::BondShearRatio]);
+        rows.extend([CaseKind::StiffnessRatio, CaseKind::BondShearRatio]);
         let confusion = rows
             .into_iter()
             .map(|k| {
@@ -611,11 +619,11 @@ pub fn write_selftest(dir: &Path, r: &SelftestReport) -> Result<()> {
     )?;
     writeln!(
         md,
-        "Thresholds chosen on the {} tuning cases (accuracy there {:.0} %): |z| > {} for one observable (corrected for the number judged together), improvement ≥ {}. The scoring cases were not used to choose them. Each case: {} specimens of fresh seeds, made with the effect at a random strength within the library's range, the record (their mean values with the documented measurement noise, every specimen's curve, all their cracks) written to disk; the diagnosis reads only the record. {} library runs, ~{} particles, {} seeds; {:.0} s in all.\n",
+        "Thresholds chosen on the {} tuning cases (accuracy there {:.0} %): |z| > {} for one observable (corrected for the number judged together), an effect named on at most {:.0} % of records without one. The scoring cases were not used to choose them. Each case: {} specimens of fresh seeds, made with the effect at a random strength within the library's range, the record (their mean values with the documented measurement noise, every specimen's curve, all their cracks) written to disk; the diagnosis reads only the record. {} library runs, ~{} particles, {} seeds; {:.0} s in all.\n",
         r.cases.iter().filter(|c| c.tuning).count(),
         100.0 * r.tuning_accuracy,
         r.thresholds.z_significant,
-        r.thresholds.min_improvement,
+        100.0 * r.thresholds.false_alarm,
         r.specimens,
         r.library_runs,
         r.particles,
@@ -652,16 +660,16 @@ pub fn write_selftest(dir: &Path, r: &SelftestReport) -> Result<()> {
         writeln!(md, "\n## Tuning\n")?;
         writeln!(
             md,
-            "Accuracy on the tuning cases at each threshold pair (rows: |z| for one observable; columns: improvement needed to name an effect). The chosen pair is in bold.\n"
+            "Accuracy on the tuning cases at each threshold pair (rows: |z| for one observable; columns: the share of records without an effect on which one may be named, which sets the improvement needed). The chosen pair is in bold.\n"
         )?;
         let mut ms: Vec<f64> = r.tuning_grid.iter().map(|g| g.1).collect();
         ms.sort_by(f64::total_cmp);
         ms.dedup();
         writeln!(
             md,
-            "| \\|z\\| \\ improvement | {} |",
+            "| \\|z\\| \\ false alarms | {} |",
             ms.iter()
-                .map(|m| format!("{m}"))
+                .map(|m| format!("{:.0} %", 100.0 * m))
                 .collect::<Vec<_>>()
                 .join(" | ")
         )?;
@@ -680,7 +688,7 @@ pub fn write_selftest(dir: &Path, r: &SelftestReport) -> Result<()> {
                         .map(|g| g.2)
                         .unwrap_or(f64::NAN);
                     let text = format!("{:.0} %", 100.0 * a);
-                    if z == r.thresholds.z_significant && *m == r.thresholds.min_improvement {
+                    if z == r.thresholds.z_significant && *m == r.thresholds.false_alarm {
                         format!("**{text}**")
                     } else {
                         text
@@ -691,11 +699,16 @@ pub fn write_selftest(dir: &Path, r: &SelftestReport) -> Result<()> {
         }
     }
     writeln!(md, "\n## Detectability\n")?;
+    let limit = r
+        .cases
+        .first()
+        .map(|c| c.improvement_limit)
+        .unwrap_or(f64::NAN);
     writeln!(
         md,
-        "The held-out χ² a noise-free record made with each library strength would show against the base, with the uncertainties of a case record. The naming rule asks an effect to undercut the base's score by {} after its own penalty of 2: below {:.0} an effect cannot be named even without noise. Of the {} scoring effect cases, {} have a true strength above that margin; {:.0} % of those were named correctly.\n",
-        r.thresholds.min_improvement,
-        r.thresholds.min_improvement + 2.0,
+        "The held-out χ² a noise-free record made with each library strength would show against the base, with the uncertainties of a case record. The naming rule asks the best effect to undercut the base's score, after its own penalty (1–2), by more than it does on all but {:.0} % of simulated records without an effect: by {:.1} for these records, so an effect whose shift is below that plus its penalty cannot be named even without noise. Of the {} scoring effect cases, {} have a true strength above that margin; {:.0} % of those were named correctly.\n",
+        100.0 * r.thresholds.false_alarm,
+        limit,
         r.cases.iter().filter(|c| !c.tuning && c.expected_shift.is_some()).count(),
         r.detectable_cases,
         100.0 * r.detectable_accuracy

@@ -293,7 +293,47 @@ pub fn library_from(runs: &[ProgrammeRun], seeds: usize) -> Library {
         base,
         entries,
         sensitivity,
+        deviations: library_deviations(runs, seeds),
     }
+}
+
+/// Each library run's departure from its configuration's mean × √(s/(s − 1)), over the
+/// configurations of the base's particle size (`Library::deviations`).
+fn library_deviations(runs: &[ProgrammeRun], seeds: usize) -> Vec<Observables> {
+    if seeds < 2 {
+        return Vec::new();
+    }
+    let mut configs = vec![(None, 0..seeds)];
+    let mut k = seeds;
+    for effect in Effect::ALL {
+        for _ in effect.grid() {
+            configs.push((Some(effect), k..k + seeds));
+            k += seeds;
+        }
+    }
+    let f = (seeds as f64 / (seeds - 1) as f64).sqrt();
+    let mut out = Vec::new();
+    for (effect, range) in configs {
+        if effect == Some(Effect::Resolution) {
+            continue;
+        }
+        let group: Vec<&Observables> = runs[range].iter().map(|r| &r.observables).collect();
+        for run in &group {
+            let d = run
+                .iter()
+                .filter_map(|(name, v)| {
+                    let vals: Vec<f64> =
+                        group.iter().filter_map(|g| g.get(name).copied()).collect();
+                    (vals.len() == seeds).then(|| {
+                        let mean = vals.iter().sum::<f64>() / seeds as f64;
+                        (name.clone(), (v - mean) * f)
+                    })
+                })
+                .collect();
+            out.push(d);
+        }
+    }
+    out
 }
 
 /// A lab record with its curves and crack map, as read from files.
@@ -442,8 +482,10 @@ pub fn verify(
 pub enum CaseKind {
     None,
     Library(Effect),
-    /// Grain friction lowered (0.8 → 0.25–0.45): not a library effect.
-    GrainFriction,
+    /// The contact stiffness ratio kn/ks × 2–3 (the base's is Table 1's 1.0; it sets Poisson's
+    /// ratio): not a library effect. It replaced a lower grain friction (0.8 → 0.25–0.45), which on the development
+    /// seeds 3 and 4 left nine records in ten within noise, so it could not test "unexplained".
+    StiffnessRatio,
     /// Bond shear strengths × 0.45–0.65 (the shear/normal ratio changed): not a library effect.
     BondShearRatio,
 }
@@ -461,7 +503,7 @@ impl CaseKind {
                 .filter(|e| **e != Effect::RollingResistance)
                 .map(|e| CaseKind::Library(*e)),
         );
-        v.push(CaseKind::GrainFriction);
+        v.push(CaseKind::StiffnessRatio);
         v.push(CaseKind::BondShearRatio);
         v.push(CaseKind::Library(Effect::RollingResistance));
         v
@@ -471,7 +513,7 @@ impl CaseKind {
         match self {
             CaseKind::None => "none".into(),
             CaseKind::Library(e) => e.name().into(),
-            CaseKind::GrainFriction => "foreign: grain friction".into(),
+            CaseKind::StiffnessRatio => "foreign: kn/ks".into(),
             CaseKind::BondShearRatio => "foreign: bond shear/normal".into(),
         }
     }
@@ -496,11 +538,11 @@ impl CaseKind {
                 let strength = e.strength_at(lo + u * (hi - lo));
                 (e.apply(base, strength), strength)
             }
-            CaseKind::GrainFriction => {
-                let mu = 0.25 + 0.2 * u;
+            CaseKind::StiffnessRatio => {
+                let f = 2.0 + u;
                 let mut s = base.clone();
-                s.material.friction = mu;
-                (s, mu)
+                s.material.kn_over_ks *= f;
+                (s, f)
             }
             CaseKind::BondShearRatio => {
                 let f = 0.45 + 0.2 * u;
@@ -611,6 +653,11 @@ pub struct CaseResult {
     pub chi2_before: f64,
     pub chi2_after: f64,
     pub held_out: usize,
+    /// `Diagnosis::improvement_limit` of its record.
+    pub improvement_limit: f64,
+    /// For a library effect: the shift its true strength must show to be named without noise,
+    /// `improvement_limit` + the effect's penalty.
+    pub naming_margin: Option<f64>,
     /// The three largest residuals before, (observable, z).
     pub largest: Vec<(String, f64)>,
     /// For a library effect: the held-out χ² its true strength would show against the base
@@ -672,6 +719,15 @@ pub fn diagnose_cases(
                 chi2_before: before,
                 chi2_after: after,
                 held_out: d.held_out,
+                improvement_limit: d.improvement_limit,
+                naming_margin: match kind {
+                    CaseKind::Library(e) => d
+                        .ranking
+                        .iter()
+                        .find(|c| c.effect == Some(*e))
+                        .map(|c| d.improvement_limit + c.penalty),
+                    _ => None,
+                },
                 largest,
                 expected_shift: match kind {
                     CaseKind::Library(e) => {
@@ -685,9 +741,11 @@ pub fn diagnose_cases(
         .collect()
 }
 
-/// The grid the tuning searches: |z| for one observable, and the improvement to name an effect.
+/// The grid the tuning searches: |z| for one observable, and the share of no-effect records an
+/// effect may be named on (at most the 20 % the aim allows; listed from the least
+/// conservative, so that ties go to the more conservative).
 pub const TUNING_Z: [f64; 6] = [2.0, 2.5, 3.0, 3.5, 4.0, 5.0];
-pub const TUNING_IMPROVEMENT: [f64; 6] = [0.0, 1.0, 2.0, 4.0, 6.0, 10.0];
+pub const TUNING_FALSE_ALARM: [f64; 6] = [0.2, 0.15, 0.1, 0.05, 0.02, 0.01];
 
 /// The thresholds that score best on the tuning cases, their accuracy there, and the accuracy
 /// of every grid point (z, improvement, accuracy). Twenty cases leave many ties: among the
@@ -710,13 +768,13 @@ pub fn tune(
             .count();
         correct as f64 / tuning.len().max(1) as f64
     };
-    let (nz, nm) = (TUNING_Z.len(), TUNING_IMPROVEMENT.len());
+    let (nz, nm) = (TUNING_Z.len(), TUNING_FALSE_ALARM.len());
     let mut acc = vec![vec![0.0; nm]; nz];
     for (i, &z) in TUNING_Z.iter().enumerate() {
-        for (j, &m) in TUNING_IMPROVEMENT.iter().enumerate() {
+        for (j, &m) in TUNING_FALSE_ALARM.iter().enumerate() {
             acc[i][j] = accuracy(&Thresholds {
                 z_significant: z,
-                min_improvement: m,
+                false_alarm: m,
             });
         }
     }
@@ -743,11 +801,11 @@ pub fn tune(
     }
     let grid = (0..nz)
         .flat_map(|i| (0..nm).map(move |j| (i, j)))
-        .map(|(i, j)| (TUNING_Z[i], TUNING_IMPROVEMENT[j], acc[i][j]))
+        .map(|(i, j)| (TUNING_Z[i], TUNING_FALSE_ALARM[j], acc[i][j]))
         .collect();
     let thresholds = Thresholds {
         z_significant: TUNING_Z[best.0],
-        min_improvement: TUNING_IMPROVEMENT[best.1],
+        false_alarm: TUNING_FALSE_ALARM[best.1],
     };
     (thresholds, acc[best.0][best.1], grid)
 }
