@@ -1316,10 +1316,12 @@ mod tests {
     }
 
     /// A library with one effect that moves one observable one way: on a record without an
-    /// effect its best fit removes that residual when it lies on the effect's side, so the
-    /// improvement is z² − 2 for z below 0 and −2 otherwise, and the limit at a false-alarm
-    /// share α is Φ⁻¹(α)² − 2: 0.706 at 5 %, 2.218 at 2 %. Tolerance: 1000 simulated records
-    /// estimate the quantile to ±0.22 (one sd), so 0.6.
+    /// effect its best fit removes that residual when it lies on the effect's side, so it takes
+    /// z² off χ² for z below 0 and nothing otherwise — on average 1/2, so its penalty is 1 (half
+    /// Akaike's: it can move the fit one way only). The improvement is z² − 1 or −1, and the
+    /// limit at a false-alarm share α is Φ⁻¹(α)² − 1: 1.706 at 5 %, 3.218 at 2 %. Tolerances:
+    /// 1000 simulated records estimate the mean to ±0.07 (one sd of the penalty), so 0.25, and
+    /// the quantile to ±0.22, so 0.6.
     #[test]
     fn improvement_limit_is_the_no_effect_quantile() {
         let sd = obs(&[("ci_ratio", 0.02), ("poisson", 0.01)]);
@@ -1347,7 +1349,7 @@ mod tests {
             sd: sd.clone(),
             specimens: Observables::new(),
         };
-        for (alpha, exact) in [(0.05, 0.706), (0.02, 2.218)] {
+        for (alpha, exact) in [(0.05, 1.706), (0.02, 3.218)] {
             let t = Thresholds {
                 z_significant: 3.0,
                 false_alarm: alpha,
@@ -1358,6 +1360,13 @@ mod tests {
                 "α = {alpha}: {} against {exact}",
                 d.improvement_limit
             );
+            let penalty = d
+                .ranking
+                .iter()
+                .find(|c| c.effect.is_some())
+                .unwrap()
+                .penalty;
+            assert!((penalty - 1.0).abs() < 0.25, "penalty {penalty}");
             assert_eq!(d.verdict, Verdict::NoSignificantGap);
         }
     }
