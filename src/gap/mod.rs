@@ -652,7 +652,8 @@ pub struct Thresholds {
 }
 
 impl Default for Thresholds {
-    /// The values the full self-test's tuning cases chose (see README, "Sim-to-real gap").
+    /// α as the seed-5 self-test's tuning cases chose it (README, "Sim-to-real gap"); |z| 3,
+    /// the conventional level, since those cases were indifferent to it (40 % at every level).
     fn default() -> Self {
         Self {
             z_significant: 3.0,
