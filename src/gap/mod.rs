@@ -1075,13 +1075,10 @@ pub fn diagnose(
     let base = &library.base;
     // The base as it is: its calibration rows show how close the calibration came (they are
     // not judged); every other row is the same with or without `on_lab`.
-    // The held-out observables: those both sides have, less the calibration ones (the rows of
-    // `residuals` that are judged).
-    let held_out = OBSERVABLES
-        .iter()
-        .filter(|o| lab.value.contains_key(o.name) && base.mean.contains_key(o.name))
-        .filter(|o| !calibrated.iter().any(|c| c == o.name))
-        .count();
+    // The held-out observables (`Profiles::held`): those both sides have, less the calibration
+    // ones (the rows of `residuals` that are judged).
+    let profiles = Profiles::new(lab, calibrated, library);
+    let held_out = profiles.held.len();
     let z_limit = family_z(t.z_significant, held_out);
     let mut before = residuals(lab, &base.mean, &base.sd, base.n, calibrated, z_limit);
     // Structural or tuning: the knobs may move within ±2 sd of the lab's E and UCS.
@@ -1112,7 +1109,6 @@ pub fn diagnose(
         weight: 0.0,
         residuals: before.clone(),
     }];
-    let profiles = Profiles::new(lab, calibrated, library);
     let y: Vec<f64> = profiles.held.iter().map(|h| lab.value[h.0]).collect();
     let null = null_improvements(&profiles, lab, library);
     for (line, penalty) in profiles.lines.iter().zip(&null.penalties) {
