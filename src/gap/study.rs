@@ -483,8 +483,9 @@ pub enum CaseKind {
     None,
     Library(Effect),
     /// The contact stiffness ratio kn/ks × 2–3 (the base's is Table 1's 1.0; it sets Poisson's
-    /// ratio): not a library effect. It replaced a lower grain friction (0.8 → 0.25–0.45), which on the development
-    /// seeds 3 and 4 left nine records in ten within noise, so it could not test "unexplained".
+    /// ratio): not a library effect. It replaced a lower grain friction (0.8 → 0.25–0.45),
+    /// which left all nine records of the development seeds 3 and 4 within noise, so it could
+    /// not test "unexplained".
     StiffnessRatio,
     /// Bond shear strengths × 0.45–0.65 (the shear/normal ratio changed): not a library effect.
     BondShearRatio,
