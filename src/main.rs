@@ -274,6 +274,12 @@ struct GapArgs {
     /// Seeds per configuration: the model's own spread (default 3).
     #[arg(long)]
     seeds: Option<usize>,
+    /// Seeds of the base and of the resolution entries (default 12; 4 with --quick; at least
+    /// --seeds). The base's mean is what every record is judged against, so its error is shared
+    /// by every candidate; the other entries run the base's first --seeds packings and add
+    /// their change from them to the base's mean.
+    #[arg(long)]
+    base_seeds: Option<usize>,
     /// Particles per UCS specimen, about (default 1100; the diagnosis runs ~200 programmes).
     #[arg(long)]
     particles: Option<usize>,
@@ -287,9 +293,11 @@ impl GapArgs {
         let mut o = rockdem::gap::study::GapOptions::default();
         if quick {
             o.seeds = 2;
+            o.base_seeds = 4;
             o.particles = Some(450);
         }
         o.seeds = self.seeds.unwrap_or(o.seeds).max(2);
+        o.base_seeds = self.base_seeds.unwrap_or(o.base_seeds).max(o.seeds);
         o.particles = self.particles.or(o.particles);
         o.parallel = self.parallel.unwrap_or(o.parallel).max(1);
         o
@@ -1947,10 +1955,9 @@ fn cmd_gap(
     use rockdem::gap::study::{run_gap, LabData};
     let data = LabData::read(lab).map_err(|e| InputError::Lab(format!("{e:#}")))?;
     let base = load_scene(scene)?;
-    let per_config = options.seeds;
     // Calibration (≤ 5 iterations), the library (its configurations and 2 knob runs) and the
     // winner's re-runs (raw and re-calibrated), in programmes.
-    let total = per_config * (5 + rockdem::gap::LIBRARY_CONFIGS + 2) + 2;
+    let total = options.seeds * (5 + 2) + options.library_seeds().runs();
     let bar = runs_bar(quiet, total, "gap diagnosis");
     let progress = |name: &str| {
         bar.inc(1);
@@ -1990,7 +1997,7 @@ fn cmd_gap_selftest(
     if let Some(s) = seed {
         base.seed = s;
     }
-    let total = options.seeds * rockdem::gap::LIBRARY_CONFIGS + 2 + plan.case_runs();
+    let total = options.library_seeds().runs() + plan.case_runs();
     let bar = runs_bar(quiet, total, "gap self-test");
     let progress = |name: &str| {
         bar.inc(1);

@@ -101,7 +101,7 @@ fn a_small_diagnosis_of_the_heishan_record_writes_its_report_and_resumes() {
             .arg(root().join("tests/scenes/small_ucs.ron"))
             .arg("--out")
             .arg(&out)
-            .args(["--particles", "250", "--seeds", "2"])
+            .args(["--particles", "250", "--seeds", "2", "--base-seeds", "3"])
             .output()
             .unwrap()
     };
@@ -125,6 +125,10 @@ fn a_small_diagnosis_of_the_heishan_record_writes_its_report_and_resumes() {
         "{names:?}"
     );
     assert_eq!(report["diagnosis"]["held_out"], 1);
+    assert_eq!(
+        (report["seeds"].as_u64(), report["base_seeds"].as_u64()),
+        (Some(2), Some(3))
+    );
     // Every effect and the base are ranked.
     assert_eq!(report["diagnosis"]["ranking"].as_array().unwrap().len(), 8);
     let md = std::fs::read_to_string(out.join("gap.md")).unwrap();
@@ -159,6 +163,9 @@ fn the_reduced_selftest_scores_blind_cases() {
     let scoring: Vec<_> = cases.iter().filter(|c| c["tuning"] == false).collect();
     assert_eq!(scoring.len(), 20);
     assert_eq!(report["scoring_cases"], 20);
+    // --quick: 2 seeds per entry, 4 for the base and the resolution entries, 2 knob runs.
+    assert_eq!(report["base_seeds"], 4);
+    assert_eq!(report["library_runs"], 4 + 3 * 4 + 18 * 2 + 2);
     let correct = scoring.iter().filter(|c| c["correct"] == true).count();
     let top1 = report["top1_accuracy"].as_f64().unwrap();
     assert!((top1 - correct as f64 / 20.0).abs() < 1e-12);

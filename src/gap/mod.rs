@@ -576,9 +576,6 @@ impl Effect {
     }
 }
 
-/// Configurations in the library: the base and each effect at its three strengths.
-pub const LIBRARY_CONFIGS: usize = 1 + 3 * Effect::ALL.len();
-
 /// The library: the calibrated base and each effect at each grid strength, over seeds.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Library {

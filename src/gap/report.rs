@@ -19,6 +19,8 @@ pub struct GapReport {
     pub lab_file: String,
     pub scene: String,
     pub seeds: usize,
+    /// Seeds of the base and the resolution entries (`study::LibrarySeeds`).
+    pub base_seeds: usize,
     pub particles: usize,
     pub calibration: Vec<crate::calibrate::Iteration>,
     pub calibration_converged: bool,
@@ -146,7 +148,8 @@ pub fn write_gap(dir: &Path, r: &GapReport) -> Result<()> {
     writeln!(md, "## Where: residuals of the calibrated base model\n")?;
     writeln!(
         md,
-        "z = (model − lab)/√((σ_lab² + σ_model²)/m + σ_model²/n): σ_lab the lab's per-specimen sd, m the specimens its value averages, σ_model the model's seed-to-seed spread, n = {} seeds (curve stages: medians, m and n what a median of that many is worth). Beyond noise when |z| > {} ({} for one observable, corrected for the {} judged together). \"Structural\": moving the calibration knobs within ±2 sd of the lab's UCS and E cannot remove it. The calibration rows show how close the calibrated model came.\n",
+        "z = (model − lab)/√((σ_lab² + σ_model²)/m + σ_model²/n): σ_lab the lab's per-specimen sd, m the specimens its value averages, σ_model the model's seed-to-seed spread, n = {} seeds of the base (each effect's change from it measured on {} of them, the same packings; curve stages: medians, m and n what a median of that many is worth). Beyond noise when |z| > {} ({} for one observable, corrected for the {} judged together). \"Structural\": moving the calibration knobs within ±2 sd of the lab's UCS and E cannot remove it. The calibration rows show how close the calibrated model came.\n",
+        r.base_seeds,
         r.seeds,
         fmt(d.z_limit),
         d.thresholds.z_significant,
@@ -238,11 +241,12 @@ pub fn write_gap(dir: &Path, r: &GapReport) -> Result<()> {
     writeln!(md, "## Settings\n")?;
     writeln!(
         md,
-        "Lab record `{}`; scene `{}` at ~{} particles, {} seeds; {} programme runs in {:.0} s. Calibration on UCS and E: {} iteration(s), {}.",
+        "Lab record `{}`; scene `{}` at ~{} particles, {} seeds ({} for the base and the resolution entries); {} programme runs in {:.0} s. Calibration on UCS and E: {} iteration(s), {}.",
         r.lab_file,
         r.scene,
         r.particles,
         r.seeds,
+        r.base_seeds,
         r.runs,
         r.wall_s,
         r.calibration.len(),
@@ -474,6 +478,8 @@ fn curves_png(path: &Path, curves: &[(String, Vec<(f64, f64)>)]) -> Result<()> {
 pub struct SelftestReport {
     pub particles: usize,
     pub seeds: usize,
+    /// Seeds of the base and the resolution entries (`study::LibrarySeeds`).
+    pub base_seeds: usize,
     /// Specimens per synthetic record.
     pub specimens: usize,
     pub cases: Vec<CaseResult>,
@@ -514,7 +520,7 @@ impl SelftestReport {
         thresholds: Thresholds,
         tuning_accuracy: f64,
         particles: usize,
-        seeds: usize,
+        seeds: super::study::LibrarySeeds,
         library_runs: usize,
         wall_s: f64,
     ) -> Self {
@@ -576,7 +582,8 @@ impl SelftestReport {
             .collect();
         Self {
             particles,
-            seeds,
+            seeds: seeds.seeds,
+            base_seeds: seeds.base,
             thresholds,
             tuning_accuracy,
             scoring_cases: scoring.len(),
@@ -619,7 +626,7 @@ pub fn write_selftest(dir: &Path, r: &SelftestReport) -> Result<()> {
     )?;
     writeln!(
         md,
-        "Thresholds chosen on the {} tuning cases (accuracy there {:.0} %): |z| > {} for one observable (corrected for the number judged together), an effect named on at most {:.0} % of records without one. The scoring cases were not used to choose them. Each case: {} specimens of fresh seeds, made with the effect at a random strength within the library's range, the record (their mean values with the documented measurement noise, every specimen's curve, all their cracks) written to disk; the diagnosis reads only the record. {} library runs, ~{} particles, {} seeds; {:.0} s in all.\n",
+        "Thresholds chosen on the {} tuning cases (accuracy there {:.0} %): |z| > {} for one observable (corrected for the number judged together), an effect named on at most {:.0} % of records without one. The scoring cases were not used to choose them. Each case: {} specimens of fresh seeds, made with the effect at a random strength within the library's range, the record (their mean values with the documented measurement noise, every specimen's curve, all their cracks) written to disk; the diagnosis reads only the record. {} library runs, ~{} particles, {} seeds ({} for the base and the resolution entries); {:.0} s in all.\n",
         r.cases.iter().filter(|c| c.tuning).count(),
         100.0 * r.tuning_accuracy,
         r.thresholds.z_significant,
@@ -628,6 +635,7 @@ pub fn write_selftest(dir: &Path, r: &SelftestReport) -> Result<()> {
         r.library_runs,
         r.particles,
         r.seeds,
+        r.base_seeds,
         r.wall_s
     )?;
     writeln!(

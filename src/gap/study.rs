@@ -23,6 +23,9 @@ use std::path::{Path, PathBuf};
 pub struct GapOptions {
     /// Seeds per configuration (the model's own spread comes from them).
     pub seeds: usize,
+    /// Seeds of the base and of the resolution entries (`LibrarySeeds`), at least `seeds`.
+    #[serde(default)]
+    pub base_seeds: usize,
     /// Particles per UCS specimen, about (Rmin follows); None keeps the scene's.
     pub particles: Option<usize>,
     /// Programmes run at the same time.
@@ -30,10 +33,20 @@ pub struct GapOptions {
     pub thresholds: Thresholds,
 }
 
+impl GapOptions {
+    pub fn library_seeds(&self) -> LibrarySeeds {
+        LibrarySeeds {
+            seeds: self.seeds,
+            base: self.base_seeds.max(self.seeds),
+        }
+    }
+}
+
 impl Default for GapOptions {
     fn default() -> Self {
         Self {
             seeds: 3,
+            base_seeds: 12,
             particles: Some(1100),
             parallel: 2,
             thresholds: Thresholds::default(),
@@ -211,21 +224,69 @@ fn seed_of(base: &Scene, k: usize) -> u64 {
     base.seed.wrapping_add(k as u64)
 }
 
-/// The library jobs: the base, each effect at each grid strength, and the two sensitivity runs.
-pub fn library_jobs(base: &Scene, p: &Programme, seeds: usize) -> Vec<(String, Scene, Programme)> {
-    let mut jobs = Vec::new();
-    for k in 0..seeds {
-        let mut s = base.clone();
-        s.seed = seed_of(base, k);
-        jobs.push((format!("base_s{k}"), s, *p));
+/// How many seeds each library configuration runs. The base runs `base`: its mean is the level
+/// every case is judged against, and its error is shared by every candidate and every record,
+/// so it is worth more seeds than the rest. An entry that keeps the base's packings runs
+/// `seeds`, the same as the base's first `seeds` (common random numbers): its change from the
+/// base is measured on the same packings and added to the base's mean over all its seeds (a
+/// control variate). A resolution entry is a new packing with no partner, so it runs `base`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct LibrarySeeds {
+    pub seeds: usize,
+    pub base: usize,
+}
+
+impl LibrarySeeds {
+    /// The seeds of a configuration (None: the base).
+    pub fn of(self, effect: Option<Effect>) -> usize {
+        match effect {
+            None | Some(Effect::Resolution) => self.base.max(self.seeds),
+            Some(_) => self.seeds,
+        }
     }
-    for effect in Effect::ALL {
-        for strength in effect.grid() {
-            for k in 0..seeds {
-                let mut s = effect.apply(base, strength);
-                s.seed = seed_of(base, k);
-                jobs.push((format!("{}_{strength}_s{k}", effect.name()), s, *p));
-            }
+
+    /// The configurations in job order — the base, then each effect at each grid strength —
+    /// with the range of their runs; the two sensitivity runs follow them.
+    pub fn layout(self) -> Vec<(Option<Effect>, f64, std::ops::Range<usize>)> {
+        let mut out = Vec::new();
+        let mut k = 0;
+        let configs = std::iter::once((None, 0.0)).chain(
+            Effect::ALL
+                .iter()
+                .flat_map(|e| e.grid().map(move |g| (Some(*e), g))),
+        );
+        for (effect, strength) in configs {
+            let n = self.of(effect);
+            out.push((effect, strength, k..k + n));
+            k += n;
+        }
+        out
+    }
+
+    /// Programmes the library runs, the two sensitivity runs included.
+    pub fn runs(self) -> usize {
+        self.layout().last().map_or(0, |c| c.2.end) + 2
+    }
+}
+
+/// The library jobs: the base, each effect at each grid strength, and the two sensitivity runs.
+pub fn library_jobs(
+    base: &Scene,
+    p: &Programme,
+    seeds: LibrarySeeds,
+) -> Vec<(String, Scene, Programme)> {
+    let mut jobs = Vec::new();
+    for (effect, strength, range) in seeds.layout() {
+        for k in 0..range.len() {
+            let (mut s, name) = match effect {
+                None => (base.clone(), format!("base_s{k}")),
+                Some(e) => (
+                    e.apply(base, strength),
+                    format!("{}_{strength}_s{k}", e.name()),
+                ),
+            };
+            s.seed = seed_of(base, k);
+            jobs.push((name, s, *p));
         }
     }
     let mut a = scaled(base, 1.25, 1.0);
@@ -238,44 +299,56 @@ pub fn library_jobs(base: &Scene, p: &Programme, seeds: usize) -> Vec<(String, S
 }
 
 /// The library from the runs of `library_jobs` (same order).
-pub fn library_from(runs: &[ProgrammeRun], seeds: usize) -> Library {
-    let obs = |k: usize| runs[k].observables.clone();
-    let base_runs: Vec<Observables> = (0..seeds).map(obs).collect();
-    let base = Sample::of(&base_runs);
+pub fn library_from(runs: &[ProgrammeRun], seeds: LibrarySeeds) -> Library {
+    let layout = seeds.layout();
+    let group = |r: &std::ops::Range<usize>| -> Vec<Observables> {
+        runs[r.clone()]
+            .iter()
+            .map(|r| r.observables.clone())
+            .collect()
+    };
+    let base_range = layout[0].2.clone();
+    let base = Sample::of(&group(&base_range));
+    // The base over the seeds its paired entries share: an entry's change from it is added to
+    // the base's mean over all its seeds.
+    let paired = Sample::of(&group(&(base_range.start..base_range.start + seeds.seeds)));
     let mut entries = Vec::new();
-    let mut k = seeds;
-    for effect in Effect::ALL {
-        for strength in effect.grid() {
-            let v: Vec<Observables> = (k..k + seeds).map(obs).collect();
-            entries.push((effect, strength, Sample::of(&v)));
-            k += seeds;
+    for (effect, strength, range) in &layout[1..] {
+        let effect = effect.expect("only the first configuration is the base");
+        let mut sample = Sample::of(&group(range));
+        if range.len() < base.n {
+            for (name, m) in sample.mean.iter_mut() {
+                if let (Some(all), Some(same)) = (base.mean.get(name), paired.mean.get(name)) {
+                    *m += all - same;
+                }
+            }
         }
+        entries.push((effect, *strength, sample));
     }
     // One noise level per observable for every candidate, from the seed-to-seed variances of
-    // all the configurations: their median, over the median of a sample variance's distribution
-    // (σ²·χ²(s−1)/(s−1): for s = 3 seeds the median is σ²·ln 2). The median, not the mean,
-    // because strong effects (Weibull m = 2, the coarsest resolution) widen the spread of their
-    // own configuration and would inflate everyone's noise.
-    let mut pooled = Observables::new();
-    let d = seeds.saturating_sub(1).max(1) as f64;
+    // all the configurations: the median of each one's sample variance over the median of a
+    // sample variance's distribution (σ²·χ²(s−1)/(s−1): for s = 3 seeds the median is
+    // σ²·ln 2). The median, not the mean, because strong effects (Weibull m = 2, the coarsest
+    // resolution) widen the spread of their own configuration and would inflate everyone's noise.
     // Median of χ²(d)/d (Wilson–Hilferty), the factor between a typical sample variance and σ².
-    let median_factor = (1.0 - 2.0 / (9.0 * d)).powi(3);
+    let median_factor = |n: usize| (1.0 - 2.0 / (9.0 * n.saturating_sub(1).max(1) as f64)).powi(3);
+    let mut pooled = Observables::new();
     for name in base.mean.keys() {
         let v: Vec<f64> = std::iter::once(&base)
             .chain(entries.iter().map(|e| &e.2))
-            .filter_map(|s| s.sd.get(name))
-            .map(|sd| sd * sd)
+            .filter_map(|s| s.sd.get(name).map(|sd| sd * sd / median_factor(s.n)))
             .collect();
         if v.is_empty() {
             continue;
         }
-        pooled.insert(name.clone(), (super::median(&v) / median_factor).sqrt());
+        pooled.insert(name.clone(), super::median(&v).sqrt());
     }
     let mut base = base;
     base.sd = pooled.clone();
     for e in &mut entries {
         e.2.sd = pooled.clone();
     }
+    let k = layout.last().map_or(0, |c| c.2.end);
     let (a, b) = (&runs[k].observables, &runs[k + 1].observables);
     let b0 = &runs[0].observables;
     let ln = 1.25f64.ln();
@@ -293,39 +366,32 @@ pub fn library_from(runs: &[ProgrammeRun], seeds: usize) -> Library {
         base,
         entries,
         sensitivity,
-        deviations: library_deviations(runs, seeds),
+        deviations: library_deviations(runs, &layout),
     }
 }
 
-/// Each library run's departure from its configuration's mean × √(s/(s − 1)), over the
-/// configurations of the base's particle size (`Library::deviations`).
-fn library_deviations(runs: &[ProgrammeRun], seeds: usize) -> Vec<Observables> {
-    if seeds < 2 {
-        return Vec::new();
-    }
-    let mut configs = vec![(None, 0..seeds)];
-    let mut k = seeds;
-    for effect in Effect::ALL {
-        for _ in effect.grid() {
-            configs.push((Some(effect), k..k + seeds));
-            k += seeds;
-        }
-    }
-    let f = (seeds as f64 / (seeds - 1) as f64).sqrt();
+/// Each library run's departure from its configuration's mean × √(s/(s − 1)) for s seeds, over
+/// the configurations of the base's particle size (`Library::deviations`).
+fn library_deviations(
+    runs: &[ProgrammeRun],
+    layout: &[(Option<Effect>, f64, std::ops::Range<usize>)],
+) -> Vec<Observables> {
     let mut out = Vec::new();
-    for (effect, range) in configs {
-        if effect == Some(Effect::Resolution) {
+    for (effect, _, range) in layout {
+        let s = range.len();
+        if *effect == Some(Effect::Resolution) || s < 2 {
             continue;
         }
-        let group: Vec<&Observables> = runs[range].iter().map(|r| &r.observables).collect();
+        let f = (s as f64 / (s - 1) as f64).sqrt();
+        let group: Vec<&Observables> = runs[range.clone()].iter().map(|r| &r.observables).collect();
         for run in &group {
             let d = run
                 .iter()
                 .filter_map(|(name, v)| {
                     let vals: Vec<f64> =
                         group.iter().filter_map(|g| g.get(name).copied()).collect();
-                    (vals.len() == seeds).then(|| {
-                        let mean = vals.iter().sum::<f64>() / seeds as f64;
+                    (vals.len() == s).then(|| {
+                        let mean = vals.iter().sum::<f64>() / s as f64;
                         (name.clone(), (v - mean) * f)
                     })
                 })
@@ -882,9 +948,9 @@ pub fn run_gap(
     };
     let (base, calibration, converged) =
         calibrated_base(&scene, &data.record, options.seeds, &runner)?;
-    let jobs = library_jobs(&base, &programme, options.seeds);
+    let jobs = library_jobs(&base, &programme, options.library_seeds());
     let runs = runner.run_all(&jobs)?;
-    let library = library_from(&runs, options.seeds);
+    let library = library_from(&runs, options.library_seeds());
     let d = diagnose(
         &lab,
         &data.record.calibrate_on,
@@ -955,6 +1021,7 @@ pub fn run_gap(
         lab_file: lab_path.display().to_string(),
         scene: scene.name.clone(),
         seeds: options.seeds,
+        base_seeds: options.library_seeds().base,
         particles: runs[0].particles,
         calibration_converged: converged,
         calibration: calibration.clone(),
@@ -995,7 +1062,7 @@ pub fn run_selftest(
         parallel: options.parallel,
         progress,
     };
-    let jobs = library_jobs(&base, &programme, options.seeds);
+    let jobs = library_jobs(&base, &programme, options.library_seeds());
     // Cases: per class, `tune` tuning cases then `score` scoring ones.
     let mut specs = Vec::new();
     let mut k = 0;
@@ -1017,7 +1084,7 @@ pub fn run_selftest(
         }
     }
     let runs = runner.run_all(&all_jobs)?;
-    let library = library_from(&runs[..jobs.len()], options.seeds);
+    let library = library_from(&runs[..jobs.len()], options.library_seeds());
     let mut cases = Vec::new();
     for (spec, run) in specs.iter().zip(runs[jobs.len()..].chunks(plan.specimens)) {
         let case_dir = dir.join("cases").join(format!("{:03}", spec.0));
@@ -1054,7 +1121,7 @@ pub fn run_selftest(
         thresholds,
         tuning_accuracy,
         runs[0].particles,
-        options.seeds,
+        options.library_seeds(),
         jobs.len(),
         t0.elapsed().as_secs_f64(),
     );
@@ -1074,4 +1141,64 @@ pub fn run_selftest(
             .collect();
     }
     Ok(report)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn run(v: f64) -> ProgrammeRun {
+        ProgrammeRun {
+            observables: [("ucs_mpa".to_string(), v)].into_iter().collect(),
+            curve: Vec::new(),
+            cracks: Vec::new(),
+            particles: 0,
+            wall_s: 0.0,
+            key: 0,
+        }
+    }
+
+    /// Packings that shift every configuration alike (common random numbers): an entry that
+    /// adds exactly 2 to the base on the same packings sits exactly 2 above the base's mean
+    /// over all its seeds, though its own seeds' mean is not; a resolution entry (new
+    /// packings) keeps its own mean.
+    #[test]
+    fn paired_entries_carry_their_change_onto_the_base_mean() {
+        let seeds = LibrarySeeds { seeds: 3, base: 8 };
+        let packing = |k: usize| [0.9, -0.4, 1.3, -2.0, 0.1, 0.5, -0.7, 0.3][k];
+        let layout = seeds.layout();
+        assert_eq!(layout.len(), 1 + 3 * Effect::ALL.len());
+        assert_eq!(seeds.runs(), 8 + 3 * 8 + 6 * 3 * 3 + 2);
+        let mut runs = Vec::new();
+        for (effect, _, range) in &layout {
+            for k in 0..range.len() {
+                let shift = match effect {
+                    None => 0.0,
+                    Some(Effect::Resolution) => 5.0 + 0.5 * packing(7 - k),
+                    Some(_) => 2.0,
+                };
+                runs.push(run(100.0 + packing(k) + shift));
+            }
+        }
+        runs.extend([run(0.0), run(0.0)]);
+        let library = library_from(&runs, seeds);
+        let base = library.base.mean["ucs_mpa"];
+        let all: f64 = (0..8).map(packing).sum::<f64>() / 8.0;
+        assert!((base - (100.0 + all)).abs() < 1e-12);
+        assert_eq!(library.base.n, 8);
+        for (effect, _, sample) in &library.entries {
+            let m = sample.mean["ucs_mpa"];
+            if *effect == Effect::Resolution {
+                let own: f64 = (0..8)
+                    .map(|k| 100.0 + packing(k) + 5.0 + 0.5 * packing(7 - k))
+                    .sum::<f64>()
+                    / 8.0;
+                assert!((m - own).abs() < 1e-12, "{m} {own}");
+            } else {
+                assert!((m - base - 2.0).abs() < 1e-12, "{effect:?}: {m} vs {base}");
+            }
+        }
+        // Deviations: the base's 8 runs and the 18 paired configurations' 3 each.
+        assert_eq!(library.deviations.len(), 8 + 6 * 3 * 3);
+    }
 }
