@@ -309,17 +309,21 @@ pub fn library_from(runs: &[ProgrammeRun], seeds: LibrarySeeds) -> Library {
     };
     let base_range = layout[0].2.clone();
     let base = Sample::of(&group(&base_range));
-    // The base over the seeds its paired entries share: an entry's change from it is added to
-    // the base's mean over all its seeds.
-    let paired = Sample::of(&group(&(base_range.start..base_range.start + seeds.seeds)));
+    // The base over the seeds its paired entries share, and how far an entry's run follows the
+    // base's run on the same packing.
+    let paired_range = base_range.start..base_range.start + seeds.seeds;
+    let paired = Sample::of(&group(&paired_range));
+    let beta = follow_coefficients(runs, &layout, paired_range);
     let mut entries = Vec::new();
     for (effect, strength, range) in &layout[1..] {
         let effect = effect.expect("only the first configuration is the base");
         let mut sample = Sample::of(&group(range));
         if range.len() < base.n {
             for (name, m) in sample.mean.iter_mut() {
-                if let (Some(all), Some(same)) = (base.mean.get(name), paired.mean.get(name)) {
-                    *m += all - same;
+                if let (Some(all), Some(same), Some(b)) =
+                    (base.mean.get(name), paired.mean.get(name), beta.get(name))
+                {
+                    *m += b * (all - same);
                 }
             }
         }
@@ -368,6 +372,57 @@ pub fn library_from(runs: &[ProgrammeRun], seeds: LibrarySeeds) -> Library {
         sensitivity,
         deviations: library_deviations(runs, &layout),
     }
+}
+
+/// Per observable, the control-variate coefficient of the paired entries: the regression slope
+/// of an entry's run on the base's run of the same packing, Σ(e − ē)(b − b̄)/Σ(b − b̄)², pooled
+/// over every paired configuration, within [0, 1]. An entry's mean is corrected by β × (the
+/// base's mean over all its seeds − over the paired ones): with β = 1 the entry's change from
+/// the base is carried onto the better base mean, with β = 0 its own mean is kept. Bonded
+/// packings fail chaotically (a small change of the bonds reroutes the failure path), so β is
+/// well below 1 for most observables, and a fixed β = 1 would add more noise than it removes.
+fn follow_coefficients(
+    runs: &[ProgrammeRun],
+    layout: &[(Option<Effect>, f64, std::ops::Range<usize>)],
+    paired: std::ops::Range<usize>,
+) -> Observables {
+    let base: Vec<&Observables> = runs[paired.clone()]
+        .iter()
+        .map(|r| &r.observables)
+        .collect();
+    let mut sums: std::collections::BTreeMap<&str, (f64, f64)> = Default::default();
+    for (effect, _, range) in layout {
+        if effect.is_none() || range.len() != paired.len() || paired.len() < 2 {
+            continue;
+        }
+        let entry: Vec<&Observables> = runs[range.clone()].iter().map(|r| &r.observables).collect();
+        for name in base[0].keys() {
+            let pairs: Option<Vec<(f64, f64)>> = entry
+                .iter()
+                .zip(&base)
+                .map(|(e, b)| Some((*e.get(name)?, *b.get(name)?)))
+                .collect();
+            let Some(pairs) =
+                pairs.filter(|p| p.iter().all(|(e, b)| e.is_finite() && b.is_finite()))
+            else {
+                continue;
+            };
+            let n = pairs.len() as f64;
+            let (em, bm) = (
+                pairs.iter().map(|p| p.0).sum::<f64>() / n,
+                pairs.iter().map(|p| p.1).sum::<f64>() / n,
+            );
+            let s = sums.entry(name.as_str()).or_default();
+            for (e, b) in &pairs {
+                s.0 += (e - em) * (b - bm);
+                s.1 += (b - bm) * (b - bm);
+            }
+        }
+    }
+    sums.into_iter()
+        .filter(|(_, (_, vb))| *vb > 0.0)
+        .map(|(name, (c, vb))| (name.to_string(), (c / vb).clamp(0.0, 1.0)))
+        .collect()
 }
 
 /// Each library run's departure from its configuration's mean × √(s/(s − 1)) for s seeds, over
@@ -1160,7 +1215,7 @@ mod tests {
 
     /// Packings that shift every configuration alike (common random numbers): an entry that
     /// adds exactly 2 to the base on the same packings sits exactly 2 above the base's mean
-    /// over all its seeds, though its own seeds' mean is not; a resolution entry (new
+    /// over all its seeds, though its own seeds' mean is not (β = 1); a resolution entry (new
     /// packings) keeps its own mean.
     #[test]
     fn paired_entries_carry_their_change_onto_the_base_mean() {
@@ -1200,5 +1255,36 @@ mod tests {
         }
         // Deviations: the base's 8 runs and the 18 paired configurations' 3 each.
         assert_eq!(library.deviations.len(), 8 + 6 * 3 * 3);
+    }
+
+    /// Entries whose runs do not follow the base's packings (β = 0) keep their own means.
+    #[test]
+    fn entries_that_do_not_follow_the_packing_keep_their_means() {
+        let seeds = LibrarySeeds { seeds: 3, base: 8 };
+        let packing = |k: usize| [0.9, -0.4, 1.3, -2.0, 0.1, 0.5, -0.7, 0.3][k];
+        // Departures (1.7, −0.4, −1.3)/2: orthogonal to the base's first three (0.9, −0.4, 1.3)
+        // about their mean, so the covariance and β are 0.
+        let own = [1.85, 0.8, 0.35];
+        let mut runs = Vec::new();
+        for (effect, _, range) in seeds.layout() {
+            for k in 0..range.len() {
+                runs.push(run(match effect {
+                    None | Some(Effect::Resolution) => 100.0 + packing(k),
+                    Some(_) => 102.0 + own[k],
+                }));
+            }
+        }
+        runs.extend([run(0.0), run(0.0)]);
+        let b: Vec<f64> = (0..3).map(packing).collect();
+        let bm = b.iter().sum::<f64>() / 3.0;
+        let em = own.iter().sum::<f64>() / 3.0;
+        let cov: f64 = (0..3).map(|k| (own[k] - em) * (b[k] - bm)).sum();
+        assert!(cov.abs() < 1e-12, "the draws are not orthogonal: {cov}");
+        let library = library_from(&runs, seeds);
+        for (effect, _, sample) in &library.entries {
+            if *effect != Effect::Resolution {
+                assert!((sample.mean["ucs_mpa"] - (102.0 + em)).abs() < 1e-12);
+            }
+        }
     }
 }
