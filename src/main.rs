@@ -244,7 +244,7 @@ enum GapAction {
         #[arg(long)]
         out: PathBuf,
         /// The reduced self-test (CI): ~450 particles, 2 seeds, 1 tuning + 2 scoring cases per
-        /// class, 3 specimens a record. The full one: 1100 particles, 3 seeds, 2 + 3 per class
+        /// class, 3 specimens a record. The full one: 1100 particles, 12 seeds, 2 + 3 per class
         /// (30 scoring cases), 5 specimens a record.
         #[arg(long)]
         quick: bool,
@@ -271,7 +271,8 @@ enum GapAction {
 /// Settings of the gap diagnosis (defaults: `gap::study::GapOptions`).
 #[derive(clap::Args, Clone, Debug)]
 struct GapArgs {
-    /// Seeds per configuration: the model's own spread (default 3).
+    /// Seeds per configuration: the model's own spread, and how sharp each library point is
+    /// (default 12; 2 with --quick).
     #[arg(long)]
     seeds: Option<usize>,
     /// Seeds of the base and of the resolution entries (default 12; 4 with --quick; at least
@@ -280,7 +281,7 @@ struct GapArgs {
     /// their change from them to the base's mean.
     #[arg(long)]
     base_seeds: Option<usize>,
-    /// Particles per UCS specimen, about (default 1100; the diagnosis runs ~200 programmes).
+    /// Particles per UCS specimen, about (default 1100; the diagnosis runs ~330 programmes).
     #[arg(long)]
     particles: Option<usize>,
     /// Programmes run at the same time (default 2).

@@ -45,7 +45,11 @@ impl GapOptions {
 impl Default for GapOptions {
     fn default() -> Self {
         Self {
-            seeds: 3,
+            // 12 each: bonded packings fail chaotically, so an entry's runs hardly follow the
+            // base's on the same packings, and each library point's mean carries its own seed
+            // noise; seed 6 of the self-test gave 37 % top-1 with 3 seeds, 60 % with 8, 70 %
+            // with 12 (README).
+            seeds: 12,
             base_seeds: 12,
             particles: Some(1100),
             parallel: 2,
@@ -1264,21 +1268,21 @@ mod tests {
         let packing = |k: usize| [0.9, -0.4, 1.3, -2.0, 0.1, 0.5, -0.7, 0.3][k];
         // Departures (1.7, −0.4, −1.3)/2: orthogonal to the base's first three (0.9, −0.4, 1.3)
         // about their mean, so the covariance and β are 0.
-        let own = [1.85, 0.8, 0.35];
+        let own = |k: usize| [1.85, 0.8, 0.35][k];
         let mut runs = Vec::new();
         for (effect, _, range) in seeds.layout() {
             for k in 0..range.len() {
                 runs.push(run(match effect {
                     None | Some(Effect::Resolution) => 100.0 + packing(k),
-                    Some(_) => 102.0 + own[k],
+                    Some(_) => 102.0 + own(k),
                 }));
             }
         }
         runs.extend([run(0.0), run(0.0)]);
         let b: Vec<f64> = (0..3).map(packing).collect();
         let bm = b.iter().sum::<f64>() / 3.0;
-        let em = own.iter().sum::<f64>() / 3.0;
-        let cov: f64 = (0..3).map(|k| (own[k] - em) * (b[k] - bm)).sum();
+        let em = (0..3).map(own).sum::<f64>() / 3.0;
+        let cov: f64 = (0..3).map(|k| (own(k) - em) * (b[k] - bm)).sum();
         assert!(cov.abs() < 1e-12, "the draws are not orthogonal: {cov}");
         let library = library_from(&runs, seeds);
         for (effect, _, sample) in &library.entries {
