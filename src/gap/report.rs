@@ -148,7 +148,7 @@ pub fn write_gap(dir: &Path, r: &GapReport) -> Result<()> {
     writeln!(md, "## Where: residuals of the calibrated base model\n")?;
     writeln!(
         md,
-        "z = (model − lab)/√((σ_lab² + σ_model²)/m + σ_model²/n): σ_lab the lab's per-specimen sd, m the specimens its value averages, σ_model the model's seed-to-seed spread, n = {} seeds of the base (each effect's change from it measured on {} of them, the same packings; curve stages: medians, m and n what a median of that many is worth). Beyond noise when |z| > {} ({} for one observable, corrected for the {} judged together). \"Structural\": moving the calibration knobs within ±2 sd of the lab's UCS and E cannot remove it. The calibration rows show how close the calibrated model came.\n",
+        "z = (model − lab)/√((σ_lab² + σ_model²)/m + σ_model²/n): σ_lab the lab's per-specimen sd, m the specimens its value averages, σ_model the model's seed-to-seed spread, n = {} seeds of the base ({} for each effect, on the base's packings; curve stages: medians, m and n what a median of that many is worth). Beyond noise when |z| > {} ({} for one observable, corrected for the {} judged together). \"Structural\": moving the calibration knobs within ±2 sd of the lab's UCS and E cannot remove it. The calibration rows show how close the calibrated model came.\n",
         r.base_seeds,
         r.seeds,
         fmt(d.z_limit),

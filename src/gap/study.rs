@@ -229,11 +229,11 @@ fn seed_of(base: &Scene, k: usize) -> u64 {
 }
 
 /// How many seeds each library configuration runs. The base runs `base`: its mean is the level
-/// every case is judged against, and its error is shared by every candidate and every record,
-/// so it is worth more seeds than the rest. An entry that keeps the base's packings runs
-/// `seeds`, the same as the base's first `seeds` (common random numbers): its change from the
-/// base is measured on the same packings and added to the base's mean over all its seeds (a
-/// control variate). A resolution entry is a new packing with no partner, so it runs `base`.
+/// every case is judged against, and its error is shared by every candidate and every record.
+/// An entry that keeps the base's packings runs `seeds`, the base's first `seeds`; when that is
+/// fewer than the base's, its mean is corrected toward the base's better one by how far its
+/// runs follow the base's (`follow_coefficients`). A resolution entry is a new packing with no
+/// partner, so it runs `base`. By default both are 12 (`GapOptions`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct LibrarySeeds {
     pub seeds: usize,
