@@ -275,7 +275,7 @@ struct GapArgs {
     /// (default 12; 2 with --quick).
     #[arg(long)]
     seeds: Option<usize>,
-    /// Seeds of the base and of the resolution entries (default 12; 4 with --quick; at least
+    /// Seeds of the base and of the resolution entries (default 12; 2 with --quick; at least
     /// --seeds). The base's mean is what every record is judged against, so its error is shared
     /// by every candidate; the other entries run the base's first --seeds packings and add
     /// their change from them to the base's mean.
@@ -294,7 +294,7 @@ impl GapArgs {
         let mut o = rockdem::gap::study::GapOptions::default();
         if quick {
             o.seeds = 2;
-            o.base_seeds = 4;
+            o.base_seeds = 2;
             o.particles = Some(450);
         }
         o.seeds = self.seeds.unwrap_or(o.seeds).max(2);

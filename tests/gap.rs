@@ -163,9 +163,9 @@ fn the_reduced_selftest_scores_blind_cases() {
     let scoring: Vec<_> = cases.iter().filter(|c| c["tuning"] == false).collect();
     assert_eq!(scoring.len(), 20);
     assert_eq!(report["scoring_cases"], 20);
-    // --quick: 2 seeds per entry, 4 for the base and the resolution entries, 2 knob runs.
-    assert_eq!(report["base_seeds"], 4);
-    assert_eq!(report["library_runs"], 4 + 3 * 4 + 18 * 2 + 2);
+    // --quick: 2 seeds for every configuration, 2 knob runs.
+    assert_eq!(report["base_seeds"], 2);
+    assert_eq!(report["library_runs"], 22 * 2 + 2);
     let correct = scoring.iter().filter(|c| c["correct"] == true).count();
     let top1 = report["top1_accuracy"].as_f64().unwrap();
     assert!((top1 - correct as f64 / 20.0).abs() < 1e-12);
