@@ -396,7 +396,8 @@ fn follow_coefficients(
         .collect();
     let mut sums: std::collections::BTreeMap<&str, (f64, f64)> = Default::default();
     for (effect, _, range) in layout {
-        if effect.is_none() || range.len() != paired.len() || paired.len() < 2 {
+        let partnered = !matches!(effect, None | Some(Effect::Resolution));
+        if !partnered || range.len() != paired.len() || paired.len() < 2 {
             continue;
         }
         let entry: Vec<&Observables> = runs[range.clone()].iter().map(|r| &r.observables).collect();
