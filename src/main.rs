@@ -290,7 +290,7 @@ struct GapArgs {
 }
 
 impl GapArgs {
-    fn options(&self, quick: bool) -> rockdem::gap::study::GapOptions {
+    fn options(&self, quick: bool) -> Result<rockdem::gap::study::GapOptions, InputError> {
         let mut o = rockdem::gap::study::GapOptions::default();
         if quick {
             o.seeds = 2;
@@ -298,10 +298,15 @@ impl GapArgs {
             o.particles = Some(450);
         }
         o.seeds = self.seeds.unwrap_or(o.seeds).max(2);
-        o.base_seeds = self.base_seeds.unwrap_or(o.base_seeds).max(o.seeds);
+        match self.base_seeds {
+            Some(b) if b < o.seeds => return Err(InputError::BaseSeeds(b, o.seeds)),
+            Some(b) => o.base_seeds = b,
+            // An unset --base-seeds follows a larger --seeds.
+            None => o.base_seeds = o.base_seeds.max(o.seeds),
+        }
         o.particles = self.particles.or(o.particles);
         o.parallel = self.parallel.unwrap_or(o.parallel).max(1);
-        o
+        Ok(o)
     }
 }
 
@@ -422,6 +427,8 @@ enum InputError {
     NoRev(String),
     #[error("{0}")]
     Lab(String),
+    #[error("--base-seeds {0} is below --seeds {1}: the paired entries run the base's first packings, so the base needs at least as many")]
+    BaseSeeds(usize, usize),
     #[error("gap needs --lab LAB.ron --scene SCENE.ron --out DIR (or: gap selftest --out DIR)")]
     GapArgs,
 }
@@ -554,19 +561,15 @@ fn main() {
                 };
                 plan.tuning = tuning.map_or(plan.tuning, |n| n as usize);
                 plan.scoring = scoring.map_or(plan.scoring, |n| n as usize);
-                cmd_gap_selftest(
-                    scene.as_deref(),
-                    *seed,
-                    out,
-                    &options.options(*quick),
-                    plan,
-                    cli.quiet,
-                )
+                options.options(*quick).map_err(Into::into).and_then(|o| {
+                    cmd_gap_selftest(scene.as_deref(), *seed, out, &o, plan, cli.quiet)
+                })
             }
             None => match (lab, scene, out) {
-                (Some(lab), Some(scene), Some(out)) => {
-                    cmd_gap(lab, scene, out, &options.options(false), cli.quiet)
-                }
+                (Some(lab), Some(scene), Some(out)) => options
+                    .options(false)
+                    .map_err(Into::into)
+                    .and_then(|o| cmd_gap(lab, scene, out, &o, cli.quiet)),
                 _ => Err(InputError::GapArgs.into()),
             },
         },

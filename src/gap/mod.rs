@@ -576,6 +576,19 @@ impl Effect {
     }
 }
 
+/// One effect's library points along its axis (`Library::points`).
+struct AxisPoints<'a> {
+    means: Vec<(f64, &'a Observables)>,
+    sds: Vec<(f64, &'a Observables)>,
+}
+
+impl AxisPoints<'_> {
+    /// The axis range the points span (None below two points: nothing to fit).
+    fn span(&self) -> Option<(f64, f64)> {
+        (self.means.len() >= 2).then(|| (self.means[0].0, self.means[self.means.len() - 1].0))
+    }
+}
+
 /// The library: the calibrated base and each effect at each grid strength, over seeds.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Library {
@@ -592,16 +605,20 @@ pub struct Library {
 }
 
 impl Library {
-    /// The effect's (axis, mean, sd) points, the base among them, sorted along the axis.
-    fn points(&self, effect: Effect) -> Vec<(f64, &Observables, &Observables)> {
-        let mut points = vec![(effect.off(), &self.base.mean, &self.base.sd)];
+    /// The effect's points along its axis, the base among them, sorted: the means and the sds
+    /// at each (what `interpolate` takes).
+    fn points(&self, effect: Effect) -> AxisPoints<'_> {
+        let mut points = vec![(effect.off(), &self.base)];
         for (e, strength, sample) in &self.entries {
             if *e == effect {
-                points.push((effect.axis(*strength), &sample.mean, &sample.sd));
+                points.push((effect.axis(*strength), sample));
             }
         }
         points.sort_by(|a, b| a.0.total_cmp(&b.0));
-        points
+        AxisPoints {
+            means: points.iter().map(|p| (p.0, &p.1.mean)).collect(),
+            sds: points.iter().map(|p| (p.0, &p.1.sd)).collect(),
+        }
     }
 
     /// How visible `effect` at `strength` is to a record with the uncertainties of `lab`: the
@@ -617,12 +634,11 @@ impl Library {
         strength: f64,
     ) -> f64 {
         let points = self.points(effect);
-        if points.len() < 2 {
+        if points.span().is_none() {
             return 0.0;
         }
-        let means: Vec<(f64, &Observables)> = points.iter().map(|p| (p.0, p.1)).collect();
         let record = LabObservables {
-            value: interpolate(&means, effect.axis(strength)),
+            value: interpolate(&points.means, effect.axis(strength)),
             sd: lab.sd.clone(),
             specimens: lab.specimens.clone(),
         };
@@ -876,12 +892,9 @@ impl Profiles {
         let mut lines = Vec::new();
         for effect in Effect::ALL {
             let points = library.points(effect);
-            if points.len() < 2 {
+            let Some((lo, hi)) = points.span() else {
                 continue;
-            }
-            let means: Vec<(f64, &Observables)> = points.iter().map(|p| (p.0, p.1)).collect();
-            let sds: Vec<(f64, &Observables)> = points.iter().map(|p| (p.0, p.2)).collect();
-            let (lo, hi) = (points[0].0, points[points.len() - 1].0);
+            };
             let mut line = Line {
                 effect,
                 x: Vec::new(),
@@ -890,7 +903,7 @@ impl Profiles {
             };
             for k in 0..=FIT_STEPS {
                 let x = lo + (hi - lo) * k as f64 / FIT_STEPS as f64;
-                let (m, sd) = (interpolate(&means, x), interpolate(&sds, x));
+                let (m, sd) = (interpolate(&points.means, x), interpolate(&points.sds, x));
                 line.x.push(x);
                 line.mean.push(
                     held.iter()
@@ -1110,11 +1123,16 @@ pub fn diagnose(
     let null = null_improvements(&profiles, lab, library);
     for (line, penalty) in profiles.lines.iter().zip(&null.penalties) {
         let points = library.points(line.effect);
-        let means: Vec<(f64, &Observables)> = points.iter().map(|p| (p.0, p.1)).collect();
-        let sds: Vec<(f64, &Observables)> = points.iter().map(|p| (p.0, p.2)).collect();
         let x = line.x[Profiles::best(line, &y).0];
-        let m = on_lab(&interpolate(&means, x));
-        let r = residuals(lab, &m, &interpolate(&sds, x), base.n, calibrated, z_limit);
+        let m = on_lab(&interpolate(&points.means, x));
+        let r = residuals(
+            lab,
+            &m,
+            &interpolate(&points.sds, x),
+            base.n,
+            calibrated,
+            z_limit,
+        );
         let c = chi2(&r);
         ranking.push(Candidate {
             effect: Some(line.effect),

@@ -582,8 +582,8 @@ impl SelftestReport {
             .collect();
         Self {
             particles,
-            seeds: seeds.seeds,
-            base_seeds: seeds.base,
+            seeds: seeds.seeds(),
+            base_seeds: seeds.base(),
             thresholds,
             tuning_accuracy,
             scoring_cases: scoring.len(),

@@ -35,10 +35,7 @@ pub struct GapOptions {
 
 impl GapOptions {
     pub fn library_seeds(&self) -> LibrarySeeds {
-        LibrarySeeds {
-            seeds: self.seeds,
-            base: self.base_seeds.max(self.seeds),
-        }
+        LibrarySeeds::new(self.seeds, self.base_seeds)
     }
 }
 
@@ -86,6 +83,21 @@ impl ProgrammeRun {
         super::curve_observables(&self.curve, &mut self.observables);
         super::crack_observables(&self.cracks, &mut self.observables);
     }
+}
+
+/// The observables of each run.
+fn observables(runs: &[ProgrammeRun]) -> Vec<&Observables> {
+    runs.iter().map(|r| &r.observables).collect()
+}
+
+/// Mean and spread of the runs' observables.
+fn sample_of(runs: &[ProgrammeRun]) -> Sample {
+    Sample::of(
+        &runs
+            .iter()
+            .map(|r| r.observables.clone())
+            .collect::<Vec<_>>(),
+    )
 }
 
 /// A fingerprint of what a programme run depends on (FNV-1a over the scene and programme as
@@ -236,15 +248,35 @@ fn seed_of(base: &Scene, k: usize) -> u64 {
 /// partner, so it runs `base`. By default both are 12 (`GapOptions`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct LibrarySeeds {
-    pub seeds: usize,
-    pub base: usize,
+    seeds: usize,
+    base: usize,
 }
 
 impl LibrarySeeds {
+    /// `seeds` per paired entry, `base` (raised to `seeds` if below it) for the base and the
+    /// resolution entries: the paired entries run the base's first packings, so the base needs
+    /// at least as many.
+    pub fn new(seeds: usize, base: usize) -> Self {
+        Self {
+            seeds,
+            base: base.max(seeds),
+        }
+    }
+
+    /// Seeds of a paired entry.
+    pub fn seeds(self) -> usize {
+        self.seeds
+    }
+
+    /// Seeds of the base and of the resolution entries.
+    pub fn base(self) -> usize {
+        self.base
+    }
+
     /// The seeds of a configuration (None: the base).
     pub fn of(self, effect: Option<Effect>) -> usize {
         match effect {
-            None | Some(Effect::Resolution) => self.base.max(self.seeds),
+            None | Some(Effect::Resolution) => self.base,
             Some(_) => self.seeds,
         }
     }
@@ -305,23 +337,22 @@ pub fn library_jobs(
 /// The library from the runs of `library_jobs` (same order).
 pub fn library_from(runs: &[ProgrammeRun], seeds: LibrarySeeds) -> Library {
     let layout = seeds.layout();
-    let group = |r: &std::ops::Range<usize>| -> Vec<Observables> {
-        runs[r.clone()]
-            .iter()
-            .map(|r| r.observables.clone())
-            .collect()
-    };
     let base_range = layout[0].2.clone();
-    let base = Sample::of(&group(&base_range));
+    let base = sample_of(&runs[base_range.clone()]);
     // The base over the seeds its paired entries share, and how far an entry's run follows the
     // base's run on the same packing.
-    let paired_range = base_range.start..base_range.start + seeds.seeds;
-    let paired = Sample::of(&group(&paired_range));
-    let beta = follow_coefficients(runs, &layout, paired_range);
+    let paired_range = base_range.start..base_range.start + seeds.seeds();
+    let paired = sample_of(&runs[paired_range.clone()]);
+    // Only needed when the paired entries run fewer seeds than the base.
+    let beta = if seeds.seeds() < seeds.base() {
+        follow_coefficients(runs, &layout, paired_range)
+    } else {
+        Observables::new()
+    };
     let mut entries = Vec::new();
     for (effect, strength, range) in &layout[1..] {
         let effect = effect.expect("only the first configuration is the base");
-        let mut sample = Sample::of(&group(range));
+        let mut sample = sample_of(&runs[range.clone()]);
         if range.len() < base.n {
             for (name, m) in sample.mean.iter_mut() {
                 if let (Some(all), Some(same), Some(b)) =
@@ -390,17 +421,14 @@ fn follow_coefficients(
     layout: &[(Option<Effect>, f64, std::ops::Range<usize>)],
     paired: std::ops::Range<usize>,
 ) -> Observables {
-    let base: Vec<&Observables> = runs[paired.clone()]
-        .iter()
-        .map(|r| &r.observables)
-        .collect();
+    let base = observables(&runs[paired.clone()]);
     let mut sums: std::collections::BTreeMap<&str, (f64, f64)> = Default::default();
     for (effect, _, range) in layout {
         let partnered = !matches!(effect, None | Some(Effect::Resolution));
         if !partnered || range.len() != paired.len() || paired.len() < 2 {
             continue;
         }
-        let entry: Vec<&Observables> = runs[range.clone()].iter().map(|r| &r.observables).collect();
+        let entry = observables(&runs[range.clone()]);
         for name in base[0].keys() {
             let pairs: Option<Vec<(f64, f64)>> = entry
                 .iter()
@@ -443,7 +471,7 @@ fn library_deviations(
             continue;
         }
         let f = (s as f64 / (s - 1) as f64).sqrt();
-        let group: Vec<&Observables> = runs[range.clone()].iter().map(|r| &r.observables).collect();
+        let group = observables(&runs[range.clone()]);
         for run in &group {
             let d = run
                 .iter()
@@ -583,24 +611,14 @@ pub fn verify(
             .collect()
     };
     let first = runner.run_all(&jobs(&with, "raw"))?;
-    let first = Sample::of(
-        &first
-            .iter()
-            .map(|r| r.observables.clone())
-            .collect::<Vec<_>>(),
-    );
+    let first = sample_of(&first);
     let a = lab.get("young_gpa").zip(first.mean.get("young_gpa"));
     let b = lab.get("ucs_mpa").zip(first.mean.get("ucs_mpa"));
     let a = a.map(|(l, m)| l / m).unwrap_or(1.0);
     let b = b.map(|(l, m)| l / m).unwrap_or(1.0);
     let recal = scaled(&with, a, b);
     let runs = runner.run_all(&jobs(&recal, "recalibrated"))?;
-    Ok(Sample::of(
-        &runs
-            .iter()
-            .map(|r| r.observables.clone())
-            .collect::<Vec<_>>(),
-    ))
+    Ok(sample_of(&runs))
 }
 
 /// A class of self-test case: no effect, a library effect, or a change outside the library.
@@ -1081,7 +1099,7 @@ pub fn run_gap(
         lab_file: lab_path.display().to_string(),
         scene: scene.name.clone(),
         seeds: options.seeds,
-        base_seeds: options.library_seeds().base,
+        base_seeds: options.library_seeds().base(),
         particles: runs[0].particles,
         calibration_converged: converged,
         calibration: calibration.clone(),
@@ -1224,7 +1242,7 @@ mod tests {
     /// packings) keeps its own mean.
     #[test]
     fn paired_entries_carry_their_change_onto_the_base_mean() {
-        let seeds = LibrarySeeds { seeds: 3, base: 8 };
+        let seeds = LibrarySeeds::new(3, 8);
         let packing = |k: usize| [0.9, -0.4, 1.3, -2.0, 0.1, 0.5, -0.7, 0.3][k];
         let layout = seeds.layout();
         assert_eq!(layout.len(), 1 + 3 * Effect::ALL.len());
@@ -1265,7 +1283,7 @@ mod tests {
     /// Entries whose runs do not follow the base's packings (β = 0) keep their own means.
     #[test]
     fn entries_that_do_not_follow_the_packing_keep_their_means() {
-        let seeds = LibrarySeeds { seeds: 3, base: 8 };
+        let seeds = LibrarySeeds::new(3, 8);
         let packing = |k: usize| [0.9, -0.4, 1.3, -2.0, 0.1, 0.5, -0.7, 0.3][k];
         // Departures (1.7, −0.4, −1.3)/2: orthogonal to the base's first three (0.9, −0.4, 1.3)
         // about their mean, so the covariance and β are 0.
