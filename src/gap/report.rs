@@ -276,8 +276,11 @@ fn residuals_png(path: &Path, r: &GapReport) -> Result<()> {
         .min(50.0);
     let mut chart = ChartBuilder::on(&root)
         .caption(
-            "residual z by observable (grey: calibrated base; blue: with the winning effect, re-run)",
-            ("sans-serif", 18),
+            format!(
+                "residual z (grey: calibrated base; blue: winning effect, re-run; red: |z| = {:.2}, beyond noise outside)",
+                d.z_limit
+            ),
+            ("sans-serif", 16),
         )
         .margin(12)
         .x_label_area_size(36)
