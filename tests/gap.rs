@@ -88,6 +88,34 @@ fn bad_lab_records_fail_with_status_2_and_the_place() {
     );
 }
 
+/// Fewer base seeds than entry seeds cannot pair the entries with the base's packings: an
+/// error before anything runs, not a silent change of the number asked for.
+#[test]
+fn base_seeds_below_seeds_is_refused() {
+    let out = scratch("seeds").join("out");
+    let r = rockdem()
+        .args([
+            "--quiet",
+            "gap",
+            "selftest",
+            "--seeds",
+            "4",
+            "--base-seeds",
+            "3",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("--base-seeds 3 is below --seeds 4"),
+        "{stderr}"
+    );
+    assert!(!out.exists());
+}
+
 /// The shipped Heishan record against a small specimen: calibration, library, diagnosis and
 /// the report, end to end; a second call reuses every cached run.
 #[test]
