@@ -6,7 +6,8 @@
 //! out through a latest-value slot the solver never waits on: if the reader holds it at that
 //! moment, that snapshot is skipped and the next one goes. Events — genesis stages, curve rows,
 //! cracks, warnings, errors, the end of the test — go through an unbounded channel that never
-//! drops one. Unless a parameter is changed mid-run, a live run is the batch job's test step for
+//! drops one. A window that sleeps while nothing moves hands the thread a `Waker`, called
+//! after each event and snapshot. Unless a parameter is changed mid-run, a live run is the batch job's test step for
 //! step (tested): the GUI watches the same numbers the CLI writes.
 
 use crate::ae::Crack;
@@ -22,6 +23,9 @@ use std::sync::mpsc::{channel, Receiver, RecvTimeoutError, Sender};
 use std::sync::{Arc, Mutex, TryLockError};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
+
+/// Wakes whoever watches a live run (the GUI asks egui for a repaint).
+pub type Waker = Box<dyn Fn() + Send + Sync>;
 
 /// What the GUI asks of the solver thread.
 #[derive(Debug, Clone)]
@@ -137,13 +141,19 @@ pub struct LiveRun {
 impl LiveRun {
     /// Starts the solver thread, which builds `scene` and waits, paused, at step 0.
     pub fn start(scene: Scene) -> LiveRun {
+        Self::start_waking(scene, None)
+    }
+
+    /// `start`, with `waker` called on the solver thread after each event it sends and each
+    /// snapshot it publishes.
+    pub fn start_waking(scene: Scene, waker: Option<Waker>) -> LiveRun {
         let (commands, inbox) = channel();
         let (outbox, events) = channel();
         let snapshots = Arc::new(Latest::default());
         let slot = snapshots.clone();
         let handle = std::thread::Builder::new()
             .name("solver".into())
-            .spawn(move || SolverThread::new(inbox, outbox, slot).run(scene))
+            .spawn(move || SolverThread::new(inbox, outbox, slot, waker).run(scene))
             .expect("the solver thread starts");
         LiveRun {
             commands,
@@ -192,10 +202,16 @@ struct SolverThread {
     stepping: u64,
     speed: Speed,
     cracks_sent: usize,
+    waker: Option<Waker>,
 }
 
 impl SolverThread {
-    fn new(inbox: Receiver<Command>, outbox: Sender<Event>, slot: Arc<Latest<Snapshot>>) -> Self {
+    fn new(
+        inbox: Receiver<Command>,
+        outbox: Sender<Event>,
+        slot: Arc<Latest<Snapshot>>,
+        waker: Option<Waker>,
+    ) -> Self {
         Self {
             inbox,
             outbox,
@@ -206,19 +222,31 @@ impl SolverThread {
             stepping: 0,
             speed: Speed::Max,
             cracks_sent: 0,
+            waker,
         }
     }
 
     fn emit(&self, e: Event) {
         let _ = self.outbox.send(e);
+        self.wake();
+    }
+
+    fn wake(&self) {
+        if let Some(w) = &self.waker {
+            w();
+        }
     }
 
     fn build(&mut self, scene: Scene) {
-        let outbox = self.outbox.clone();
+        let (outbox, waker) = (&self.outbox, &self.waker);
         let (test, solver) = new_test(&scene, &mut |stage| {
             let _ = outbox.send(Event::Genesis(stage));
+            if let Some(w) = waker {
+                w();
+            }
         });
         self.slot.publish(test.snapshot());
+        self.wake();
         let m = &test.specimen.model;
         self.emit(Event::Ready {
             scene: Box::new(scene.clone()),
@@ -359,6 +387,7 @@ impl SolverThread {
         }
         if let Some(s) = snapshot {
             self.slot.publish(s);
+            self.wake();
         }
         if let Some(r) = results {
             if let Some(scene) = &self.scene {

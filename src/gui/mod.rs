@@ -22,7 +22,7 @@ use eframe::egui_wgpu;
 use egui_plot::{Bar, BarChart, Legend, Line, Plot, PlotPoints, Points};
 use state::{checks, light, pick_crack, pick_particle, Curves, Light, Params, View};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -136,6 +136,8 @@ impl egui_wgpu::CallbackTrait for ViewportPaint {
 }
 
 struct App {
+    /// Seconds between redraws at most (1 / `max_fps`), shared with the solver thread's waker.
+    repaint_period: Arc<AtomicU64>,
     live: LiveRun,
     scene: Scene,
     scene_files: Vec<PathBuf>,
@@ -200,9 +202,19 @@ impl App {
             }
             None => false,
         };
-        let live = LiveRun::start(scene.clone());
+        // The solver thread wakes the window for its events; the redraw keeps to the cap.
+        let repaint_period = Arc::new(AtomicU64::new(0.25f64.to_bits()));
+        let waker: crate::live::Waker = {
+            let (ctx, period) = (cc.egui_ctx.clone(), repaint_period.clone());
+            Box::new(move || {
+                let s = f64::from_bits(period.load(Ordering::Relaxed));
+                ctx.request_repaint_after(std::time::Duration::from_secs_f64(s));
+            })
+        };
+        let live = LiveRun::start_waking(scene.clone(), Some(waker));
         App {
             live,
+            repaint_period,
             params: Params::of(&scene),
             velocity: scene.loading.platen_velocity_m_s,
             damping: scene.solver.local_damping,
@@ -928,9 +940,14 @@ impl eframe::App for App {
         }
         self.scripted(&ctx);
         // The solver publishes ~30 snapshots a second; draw them at most `max_fps` times a second
-        // (input is handled, and redrawn, at once whatever the cap).
-        ctx.request_repaint_after(std::time::Duration::from_secs_f64(
-            1.0 / self.max_fps.max(0.5),
-        ));
+        // (input is handled, and redrawn, at once whatever the cap). Paused or finished, nothing
+        // moves: the solver thread's waker brings its events, and the window otherwise sleeps
+        // (a redraw each 5 s in case; a frame on llvmpipe costs ~0.13 CPU-s).
+        let period = 1.0 / self.max_fps.max(0.5);
+        self.repaint_period
+            .store(period.to_bits(), Ordering::Relaxed);
+        let busy = self.playing || !self.ready;
+        let period = if busy { period } else { period.max(5.0) };
+        ctx.request_repaint_after(std::time::Duration::from_secs_f64(period));
     }
 }
