@@ -7,8 +7,8 @@
 //! moment, that snapshot is skipped and the next one goes. Events — genesis stages, curve rows,
 //! cracks, warnings, errors, the end of the test — go through an unbounded channel that never
 //! drops one. A window that sleeps while nothing moves hands the thread a `Waker`, called
-//! after each event and snapshot. Unless a parameter is changed mid-run, a live run is the batch job's test step for
-//! step (tested): the GUI watches the same numbers the CLI writes.
+//! after each event and snapshot. Unless a parameter is changed mid-run, a live run is the
+//! batch job's test step for step (tested): the GUI watches the same numbers the CLI writes.
 
 use crate::ae::Crack;
 use crate::job::new_test;

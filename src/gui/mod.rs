@@ -202,8 +202,12 @@ impl App {
             }
             None => false,
         };
+        // A software rasteriser draws on the solver's cores: redraw less often there.
+        let max_fps = opts
+            .max_fps
+            .unwrap_or(if software { SOFTWARE_FPS } else { 60.0 });
         // The solver thread wakes the window for its events; the redraw keeps to the cap.
-        let repaint_period = Arc::new(AtomicU64::new(0.25f64.to_bits()));
+        let repaint_period = Arc::new(AtomicU64::new((1.0 / max_fps.max(0.5)).to_bits()));
         let waker: crate::live::Waker = {
             let (ctx, period) = (cc.egui_ctx.clone(), repaint_period.clone());
             Box::new(move || {
@@ -245,10 +249,7 @@ impl App {
             steps_per_frame: 200,
             step_count: 1000,
             show_inspector: opts.inspector,
-            // A software rasteriser draws on the solver's cores: redraw less often there.
-            max_fps: opts
-                .max_fps
-                .unwrap_or(if software { SOFTWARE_FPS } else { 60.0 }),
+            max_fps,
             opts,
             shot_requested: false,
             shot_done: Arc::new(AtomicBool::new(false)),
