@@ -227,8 +227,13 @@ impl SolverThread {
     }
 
     fn emit(&self, e: Event) {
-        let _ = self.outbox.send(e);
+        self.send(e);
         self.wake();
+    }
+
+    /// Sends without waking: for a batch that wakes once at its end.
+    fn send(&self, e: Event) {
+        let _ = self.outbox.send(e);
     }
 
     fn wake(&self) {
@@ -374,21 +379,22 @@ impl SolverThread {
         let pausing = finished || (self.stepping == 0 && !self.playing);
         let snapshot = (pausing || self.slot.wanted()).then(|| test.snapshot());
         let results = finished.then(|| analyse(&test.record()));
+        // One wake for the stretch's rows, cracks, rate and snapshot.
         for row in rows {
-            self.emit(Event::Row(row));
+            self.send(Event::Row(row));
         }
         if !new_cracks.is_empty() {
-            self.emit(Event::Cracks(new_cracks));
+            self.send(Event::Cracks(new_cracks));
         }
         if steps > 0 {
-            self.emit(Event::Rate {
+            self.send(Event::Rate {
                 seconds_per_step: elapsed.as_secs_f64() / steps as f64,
             });
         }
         if let Some(s) = snapshot {
             self.slot.publish(s);
-            self.wake();
         }
+        self.wake();
         if let Some(r) = results {
             if let Some(scene) = &self.scene {
                 for w in r.warnings(

@@ -298,11 +298,12 @@ impl GapArgs {
             o.particles = Some(450);
         }
         o.seeds = self.seeds.unwrap_or(o.seeds).max(2);
-        match self.base_seeds {
-            Some(b) if b < o.seeds => return Err(InputError::BaseSeeds(b, o.seeds)),
-            Some(b) => o.base_seeds = b,
-            // An unset --base-seeds follows a larger --seeds.
-            None => o.base_seeds = o.base_seeds.max(o.seeds),
+        // Unset, it follows a larger --seeds (`LibrarySeeds::new`); set below it, it is refused.
+        if let Some(b) = self.base_seeds {
+            if b < o.seeds {
+                return Err(InputError::BaseSeeds(b, o.seeds));
+            }
+            o.base_seeds = b;
         }
         o.particles = self.particles.or(o.particles);
         o.parallel = self.parallel.unwrap_or(o.parallel).max(1);

@@ -409,16 +409,16 @@ pub struct Sample {
 }
 
 impl Sample {
-    pub fn of(seeds: &[Observables]) -> Sample {
+    pub fn of<O: std::borrow::Borrow<Observables>>(seeds: &[O]) -> Sample {
         let mut mean = Observables::new();
         let mut sd = Observables::new();
-        let mut names: Vec<&String> = seeds.iter().flat_map(|s| s.keys()).collect();
+        let mut names: Vec<&String> = seeds.iter().flat_map(|s| s.borrow().keys()).collect();
         names.sort();
         names.dedup();
         for name in names {
             let v: Vec<f64> = seeds
                 .iter()
-                .filter_map(|s| s.get(name).copied())
+                .filter_map(|s| s.borrow().get(name).copied())
                 .filter(|v| v.is_finite())
                 .collect();
             if v.is_empty() {

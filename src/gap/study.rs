@@ -23,7 +23,8 @@ use std::path::{Path, PathBuf};
 pub struct GapOptions {
     /// Seeds per configuration (the model's own spread comes from them).
     pub seeds: usize,
-    /// Seeds of the base and of the resolution entries (`LibrarySeeds`), at least `seeds`.
+    /// Seeds of the base and of the resolution entries; raised to `seeds` if below it
+    /// (`LibrarySeeds::new`).
     #[serde(default)]
     pub base_seeds: usize,
     /// Particles per UCS specimen, about (Rmin follows); None keeps the scene's.
@@ -92,12 +93,7 @@ fn observables(runs: &[ProgrammeRun]) -> Vec<&Observables> {
 
 /// Mean and spread of the runs' observables.
 fn sample_of(runs: &[ProgrammeRun]) -> Sample {
-    Sample::of(
-        &runs
-            .iter()
-            .map(|r| r.observables.clone())
-            .collect::<Vec<_>>(),
-    )
+    Sample::of(&observables(runs))
 }
 
 /// A fingerprint of what a programme run depends on (FNV-1a over the scene and programme as
@@ -246,7 +242,7 @@ fn seed_of(base: &Scene, k: usize) -> u64 {
 /// fewer than the base's, its mean is corrected toward the base's better one by how far its
 /// runs follow the base's (`follow_coefficients`). A resolution entry is a new packing with no
 /// partner, so it runs `base`. By default both are 12 (`GapOptions`).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LibrarySeeds {
     seeds: usize,
     base: usize,
@@ -423,9 +419,12 @@ fn follow_coefficients(
 ) -> Observables {
     let base = observables(&runs[paired.clone()]);
     let mut sums: std::collections::BTreeMap<&str, (f64, f64)> = Default::default();
+    if paired.len() < 2 {
+        return Observables::new();
+    }
     for (effect, _, range) in layout {
         let partnered = !matches!(effect, None | Some(Effect::Resolution));
-        if !partnered || range.len() != paired.len() || paired.len() < 2 {
+        if !partnered || range.len() != paired.len() {
             continue;
         }
         let entry = observables(&runs[range.clone()]);
