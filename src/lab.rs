@@ -6,7 +6,7 @@
 //! crack map as CSV files beside the record. A missing standard deviation takes the default of
 //! `default_sd`, chosen as the typical scatter of one rock's specimens (ISRM suggested methods
 //! and the granite literature): UCS 5 %, E 8 %, ν 0.03, tensile strength 10 %, CI and CD 10 %,
-//! AE-peak stress 8 %, confined peak strength 6 %; curve stages 0.03 in normalised strain.
+//! AE-peak stress 8 %, confined peak strength 6 %, confined ν 0.03; curve stages 0.03 in normalised strain.
 //!
 //! Parsing takes the text and the file's name so that errors say where they are; reading the
 //! files is the caller's business (the CSV texts are parsed here too).
@@ -35,6 +35,10 @@ pub struct Confined {
     pub sigma3_mpa: f64,
     /// Peak axial stress σ1, MPa.
     pub peak_mpa: Measured,
+    /// Poisson's ratio while the deviatoric stress σ1 − σ3 rises from 5 % to 20 % of its peak
+    /// (radial or lateral strain gauges of the confined test). Optional; default sd 0.03.
+    #[serde(default)]
+    pub poisson: Option<Measured>,
 }
 
 /// Everything a laboratory measured on one rock.
@@ -191,6 +195,24 @@ impl LabRecord {
                     "must exceed the confining stress",
                 );
             }
+            if let Some(p) = c.poisson {
+                if !(p.value.is_finite() && p.value > -1.0 && p.value < 1.0) {
+                    return bad(
+                        &format!("confined[{k}].poisson.value"),
+                        format!("{}", p.value),
+                        "must lie in (-1, 1)",
+                    );
+                }
+                if let Some(sd) = p.sd {
+                    if !(sd.is_finite() && sd > 0.0) {
+                        return bad(
+                            &format!("confined[{k}].poisson.sd"),
+                            format!("{sd}"),
+                            "must be positive",
+                        );
+                    }
+                }
+            }
         }
         if self.ucs_mpa.is_none() && (self.tensile_mpa.is_some() || !self.confined.is_empty()) {
             return bad(
@@ -227,7 +249,7 @@ pub fn default_sd(observable: &str) -> (f64, bool) {
     match observable {
         "ucs_mpa" => (0.05, true),
         "young_gpa" => (0.08, true),
-        "poisson" => (0.03, false),
+        "poisson" | "confined_poisson" => (0.03, false),
         "tensile_mpa" => (0.10, true),
         "ci_mpa" | "cd_mpa" => (0.10, true),
         "ae_peak_stress_mpa" => (0.08, true),
@@ -427,6 +449,12 @@ mod tests {
         )
         .unwrap_err();
         assert!(e.to_string().contains("ucs_mpa"), "{e}");
+        let e = LabRecord::from_ron_str(
+            "LabRecord(version: 1, ucs_mpa: Some((value: 100.0)), confined: [(sigma3_mpa: 10.0, peak_mpa: (value: 150.0), poisson: Some((value: 1.2)))])",
+            "lab.ron",
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("confined[0].poisson.value"), "{e}");
     }
 
     #[test]

@@ -84,6 +84,32 @@ pub fn slope(points: &[(f64, f64)]) -> f64 {
     }
 }
 
+/// Poisson's ratio −Δε_lat/Δε_ax while the deviatoric stress σ1 − σ3 (axial minus side-wall
+/// stress; the axial stress in an unconfined test) rises from `lo` to `hi` of its peak, by least
+/// squares over the pre-peak rows in that band. None with fewer than three rows in it.
+///
+/// Under confinement this speaks for what holds the lateral strain: a stiffness ratio acts at
+/// every stress, while open grain-boundary cracks, which σ3 holds shut, add lateral strain only
+/// once the deviatoric stress pulls them open again.
+pub fn poisson_in_deviator_band(curve: &[CurveRow], lo: f64, hi: f64) -> Option<f64> {
+    let q = |r: &CurveRow| r.stress - r.stress_lateral;
+    let peak_idx = (0..curve.len()).max_by(|&a, &b| q(&curve[a]).total_cmp(&q(&curve[b])))?;
+    let peak = q(&curve[peak_idx]);
+    if peak.is_nan() || peak <= 0.0 {
+        return None;
+    }
+    let band: Vec<(f64, f64)> = curve[..=peak_idx]
+        .iter()
+        .filter(|r| q(r) >= lo * peak && q(r) <= hi * peak)
+        .map(|r| (r.strain_axial, r.strain_lateral))
+        .collect();
+    if band.len() < 3 {
+        return None;
+    }
+    let nu = -slope(&band);
+    nu.is_finite().then_some(nu)
+}
+
 /// Reads the results off a test record.
 pub fn analyse(record: &TestRecord) -> CompressionResults {
     let curve = &record.curve;
@@ -285,4 +311,47 @@ pub fn average_stress(model: &Model, lo: DVec2, hi: DVec2) -> DMat2 {
     }
     let volume = (hi.x - lo.x) * (hi.y - lo.y) * p.thickness;
     -sum * (1.0 / volume)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(strain_axial: f64, strain_lateral: f64, stress: f64, stress_lateral: f64) -> CurveRow {
+        CurveRow {
+            step: 0,
+            time_s: 0.0,
+            strain_axial,
+            strain_lateral,
+            stress,
+            stress_top: stress,
+            stress_bottom: stress,
+            stress_lateral,
+            cracks_tensile: 0,
+            cracks_shear: 0,
+            cracks_joint_tensile: 0,
+            cracks_joint_shear: 0,
+            kinetic_energy: 0.0,
+            strain_energy: 0.0,
+        }
+    }
+
+    /// A confined curve whose lateral strain follows ν = 0.2 below 30 % of the peak deviator
+    /// and 0.5 above it: the band 10–30 % reads 0.2 exactly (the relation is linear there), and
+    /// the σ3 held on the side walls is taken off the axial stress before the band is chosen.
+    #[test]
+    fn the_deviator_band_reads_the_poisson_ratio_of_its_own_stage() {
+        let s3 = 10e6;
+        let curve: Vec<CurveRow> = (0..=100)
+            .map(|k| {
+                let e = k as f64 * 1e-4;
+                let q = 1e10 * e * (1.0 - 0.5 * e / 1e-2); // peak at e = 0.01
+                let lateral = if q <= 0.3 * 5e7 { -0.2 * e } else { -0.5 * e };
+                row(e, lateral, s3 + q, s3)
+            })
+            .collect();
+        let nu = poisson_in_deviator_band(&curve, 0.1, 0.3).unwrap();
+        assert!((nu - 0.2).abs() < 1e-9, "{nu}");
+        assert!(poisson_in_deviator_band(&curve[..2], 0.1, 0.3).is_none());
+    }
 }

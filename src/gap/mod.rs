@@ -129,6 +129,11 @@ pub const OBSERVABLES: &[Observable] = &[
         what: "(σ1 − UCS)/σ3 at the lab's σ3/UCS (tan²(45° + φ/2) for Mohr–Coulomb)",
     },
     Observable {
+        name: "confined_poisson",
+        stage: "elastic under confinement",
+        what: "Poisson's ratio of the confined test while σ1 − σ3 rises from 5 % to 20 % of its peak (σ3 holds grain-boundary cracks shut)",
+    },
+    Observable {
         name: "cracks_near_platens",
         stage: "region: platen zones",
         what: "fraction of the cracks within 20 % of the height from a platen",
@@ -335,6 +340,9 @@ pub fn lab_observables(
                 (c.peak_mpa.value - u.value) / c.sigma3_mpa,
                 (s1 * s1 + su * su).sqrt() / c.sigma3_mpa,
             );
+            if let Some(p) = &c.poisson {
+                put("confined_poisson", p.value, sd_of(p, "confined_poisson"));
+            }
         }
     }
     let mut extra = Observables::new();
@@ -499,7 +507,7 @@ impl Effect {
     /// Why a real rock has it and the base model does not.
     pub fn explanation(self) -> &'static str {
         match self {
-            Effect::Microcracks => "real granite holds open grain-boundary cracks that close under the first load (the toe of the curve, a low early modulus, a high Poisson's ratio once they are closed); a freshly bonded packing has none",
+            Effect::Microcracks => "real granite holds open grain-boundary cracks that close under the first load (the toe of the curve, a low early modulus, a high Poisson's ratio unconfined, where the lateral tension opens them again — but not under a confining stress that holds them shut); a freshly bonded packing has none",
             Effect::WeibullBonds => "grain-boundary strengths spread with a weak tail (Weibull), so cracking starts earlier relative to the peak than a normal distribution's few weak bonds allow",
             Effect::GrainClusters => "grains are angular and interlock; round bonded disks do not, which makes their tensile strength too high against the UCS and their friction angle too low (Potyondy & Cundall 2004)",
             Effect::PlatenFriction => "steel platens grip the specimen's ends: cones of intact rock under the platens, cracks away from them, a higher apparent strength",

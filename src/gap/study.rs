@@ -96,10 +96,19 @@ fn sample_of(runs: &[ProgrammeRun]) -> Sample {
     Sample::of(&observables(runs))
 }
 
-/// A fingerprint of what a programme run depends on (FNV-1a over the scene and programme as
-/// JSON), so that a cache entry under a reused name is never taken for a different run.
+/// The band of the deviatoric stress, as fractions of its peak, that the confined test's
+/// Poisson's ratio is read over (`confined_poisson`).
+pub const CONFINED_POISSON_BAND: (f64, f64) = (0.05, 0.2);
+
+/// What a programme run measures, in versions: a cached run of an older one lacks observables
+/// that cannot be derived from what it stored (2: the confined test's Poisson's ratio).
+const PROGRAMME_VERSION: u32 = 2;
+
+/// A fingerprint of what a programme run depends on (FNV-1a over the programme version, scene
+/// and programme as JSON), so that a cache entry under a reused name is never taken for a
+/// different run.
 pub fn run_key(scene: &Scene, p: &Programme) -> u64 {
-    let text = serde_json::to_string(&(scene, p)).expect("scenes serialise");
+    let text = serde_json::to_string(&(PROGRAMME_VERSION, scene, p)).expect("scenes serialise");
     text.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| {
         (h ^ b as u64).wrapping_mul(0x0100_0000_01b3)
     })
@@ -176,6 +185,10 @@ pub fn run_programme(scene: &Scene, p: &Programme) -> Result<ProgrammeRun> {
         c.loading.confining_stress_mpa = s3 / MPA;
         let out = job::run(&c, &mut job::Silent)?;
         o.insert("confinement_gain".into(), (out.results.ucs - ucs) / s3);
+        let (lo, hi) = CONFINED_POISSON_BAND;
+        if let Some(nu) = crate::measurement::poisson_in_deviator_band(&out.record.curve, lo, hi) {
+            o.insert("confined_poisson".into(), nu);
+        }
     }
     Ok(ProgrammeRun {
         observables: o,
@@ -728,6 +741,8 @@ pub fn synthetic_record(
     let ci = noisy("ci_mpa", "ci_ratio", true);
     let cd = noisy("cd_mpa", "cd_ratio", true);
     let ae = noisy("ae_peak_stress_mpa", "ae_peak_ratio", true);
+    let confined_poisson =
+        noisy("confined_poisson", "confined_poisson", false).map(|v| v.clamp(-0.99, 0.99));
     let mut record = LabRecord {
         version: lab::LAB_VERSION,
         name: "synthetic".into(),
@@ -766,6 +781,7 @@ pub fn synthetic_record(
                 value: peaks.iter().sum::<f64>() / peaks.len() as f64,
                 sd: None,
             },
+            poisson: measured(confined_poisson),
         });
     }
     let point_noise = Normal::new(0.0, 0.003 * ucs_true * MPA).unwrap();
