@@ -272,7 +272,7 @@ enum GapAction {
 #[derive(clap::Args, Clone, Debug)]
 struct GapArgs {
     /// Seeds per configuration: the model's own spread, and how sharp each library point is
-    /// (default 12; 2 with --quick).
+    /// (default 12; 2 with --quick; at least 2, since one seed has no spread).
     #[arg(long)]
     seeds: Option<usize>,
     /// Seeds of the base and of the resolution entries (default 12; 2 with --quick; at least
@@ -297,7 +297,10 @@ impl GapArgs {
             o.base_seeds = 2;
             o.particles = Some(450);
         }
-        o.seeds = self.seeds.unwrap_or(o.seeds).max(2);
+        o.seeds = self.seeds.unwrap_or(o.seeds);
+        if o.seeds < 2 {
+            return Err(InputError::Seeds(o.seeds));
+        }
         // Unset, it follows a larger --seeds (`LibrarySeeds::new`); set below it, it is refused.
         if let Some(b) = self.base_seeds {
             if b < o.seeds {
@@ -430,6 +433,8 @@ enum InputError {
     Lab(String),
     #[error("--base-seeds {0} is below --seeds {1}: the paired entries run the base's first packings, so the base needs at least as many")]
     BaseSeeds(usize, usize),
+    #[error("--seeds {0}: the diagnosis weighs every residual by the model's seed-to-seed spread, which takes at least 2 seeds")]
+    Seeds(usize),
     #[error("gap needs --lab LAB.ron --scene SCENE.ron --out DIR (or: gap selftest --out DIR)")]
     GapArgs,
 }

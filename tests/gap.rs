@@ -114,6 +114,16 @@ fn base_seeds_below_seeds_is_refused() {
         "{stderr}"
     );
     assert!(!out.exists());
+    // One seed has no seed-to-seed spread: refused by the argument parser, before anything runs.
+    let r = rockdem()
+        .args(["--quiet", "gap", "selftest", "--seeds", "1", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("--seeds"), "{stderr}");
+    assert!(!out.exists());
 }
 
 /// The shipped Heishan record against a small specimen: calibration, library, diagnosis and

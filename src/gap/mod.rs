@@ -1315,6 +1315,23 @@ mod tests {
         assert_eq!(lab.specimens["curve_unstable"], 1.0);
     }
 
+    /// A confined test's peak becomes the confinement gain, and its Poisson's ratio the
+    /// observable `confined_poisson` with the default sd 0.03 unless the record gives one.
+    #[test]
+    fn a_confined_test_gives_its_gain_and_poisson_ratio() {
+        let record = LabRecord::from_ron_str(
+            "LabRecord(version: 1, specimens: 4, ucs_mpa: Some((value: 100.0)), confined: [(sigma3_mpa: 10.0, peak_mpa: (value: 140.0), poisson: Some((value: 0.21)))])",
+            "r.ron",
+        )
+        .unwrap();
+        let lab = lab_observables(&record, &[], None);
+        assert!((lab.value["confinement_gain"] - 4.0).abs() < 1e-12);
+        assert_eq!(lab.value["confined_poisson"], 0.21);
+        assert_eq!(lab.sd["confined_poisson"], 0.03);
+        assert_eq!(lab.specimens["confined_poisson"], 4.0);
+        assert!(observable("confined_poisson").is_some());
+    }
+
     /// Tensile cracks all along the load axis have alignment 1, all across it −1, at 45° 0;
     /// shear cracks do not count.
     #[test]
