@@ -661,7 +661,16 @@ impl Library {
     }
 }
 
-/// Decision thresholds (tuned by the self-test on cases kept apart from those it scores).
+/// The share of records without an effect on which the diagnosis may name one (see
+/// `Thresholds::false_alarm`). Fixed, not tuned: the aim asks that no effect be named on at
+/// least 80 % of no-effect records, and a self-test's tuning cases hold too few of those (3 of
+/// 30) to see what a larger share costs — seed 8's tuning chose 20 %, and two of its three
+/// no-effect scoring records were named something. 5 %, the conventional level, leaves room for
+/// the model's own departures from the simulated null.
+pub const FALSE_ALARM: f64 = 0.05;
+
+/// Decision thresholds (|z| tuned by the self-test on cases kept apart from those it scores;
+/// the false-alarm share fixed at `FALSE_ALARM`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Thresholds {
     /// |z| above which a residual is beyond noise.
@@ -673,12 +682,12 @@ pub struct Thresholds {
 }
 
 impl Default for Thresholds {
-    /// α as the seed-5 self-test's tuning cases chose it (README, "Sim-to-real gap"); |z| 3,
-    /// the conventional level, since those cases were indifferent to it (40 % at every level).
+    /// α is `FALSE_ALARM`; |z| 3, the conventional level (the self-tests' tuning chose 2–3.5,
+    /// and was nearly indifferent to it: seed 8's tuning cases scored 70–73 % at every level).
     fn default() -> Self {
         Self {
             z_significant: 3.0,
-            false_alarm: 0.1,
+            false_alarm: FALSE_ALARM,
         }
     }
 }

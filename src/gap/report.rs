@@ -629,10 +629,10 @@ pub fn write_selftest(dir: &Path, r: &SelftestReport) -> Result<()> {
     )?;
     writeln!(
         md,
-        "Thresholds chosen on the {} tuning cases (accuracy there {:.0} %): |z| > {} for one observable (corrected for the number judged together), an effect named on at most {:.0} % of records without one. The scoring cases were not used to choose them. Each case: {} specimens of fresh seeds, made with the effect at a random strength within the library's range, the record (their mean values with the documented measurement noise, every specimen's curve, all their cracks) written to disk; the diagnosis reads only the record. {} library runs, ~{} particles, {} seeds ({} for the base and the resolution entries); {:.0} s in all.\n",
+        "Thresholds: |z| > {} for one observable (corrected for the number judged together), chosen on the {} tuning cases (accuracy there {:.0} %); an effect named on at most {:.0} % of records without one (fixed, not tuned: the tuning cases hold too few no-effect records to see its cost). The scoring cases were not used to choose them. Each case: {} specimens of fresh seeds, made with the effect at a random strength within the library's range, the record (their mean values with the documented measurement noise, every specimen's curve, all their cracks) written to disk; the diagnosis reads only the record. {} library runs, ~{} particles, {} seeds ({} for the base and the resolution entries); {:.0} s in all.\n",
+        r.thresholds.z_significant,
         r.cases.iter().filter(|c| c.tuning).count(),
         100.0 * r.tuning_accuracy,
-        r.thresholds.z_significant,
         100.0 * r.thresholds.false_alarm,
         r.specimens,
         r.library_runs,
@@ -671,7 +671,7 @@ pub fn write_selftest(dir: &Path, r: &SelftestReport) -> Result<()> {
         writeln!(md, "\n## Tuning\n")?;
         writeln!(
             md,
-            "Accuracy on the tuning cases at each threshold pair (rows: |z| for one observable; columns: the share of records without an effect on which one may be named, which sets the improvement needed). The chosen pair is in bold.\n"
+            "Accuracy on the tuning cases at each threshold pair (rows: |z| for one observable; columns: the share of records without an effect on which one may be named, which sets the improvement needed). Only the row is chosen, in the fixed column; the chosen pair is in bold.\n"
         )?;
         let mut ms: Vec<f64> = r.tuning_grid.iter().map(|g| g.1).collect();
         ms.sort_by(f64::total_cmp);

@@ -901,16 +901,17 @@ pub fn diagnose_cases(
         .collect()
 }
 
-/// The grid the tuning searches: |z| for one observable, and the share of no-effect records an
-/// effect may be named on (at most the 20 % the aim allows; listed from the least
-/// conservative, so that ties go to the more conservative).
+/// The grid the tuning shows: |z| for one observable, and the share of no-effect records an
+/// effect may be named on (at most the 20 % the aim allows). Only |z| is chosen; the share is
+/// `FALSE_ALARM`, the other columns are shown for comparison.
 pub const TUNING_Z: [f64; 6] = [2.0, 2.5, 3.0, 3.5, 4.0, 5.0];
 pub const TUNING_FALSE_ALARM: [f64; 6] = [0.2, 0.15, 0.1, 0.05, 0.02, 0.01];
 
-/// The thresholds that score best on the tuning cases, their accuracy there, and the accuracy
-/// of every grid point (z, improvement, accuracy). Twenty cases leave many ties: among the
-/// best, the one whose grid neighbours score best on average (the middle of a plateau, not an
-/// edge that one case more would tip), then the larger, more conservative values.
+/// The thresholds that score best on the tuning cases — the |z| that does, at the fixed
+/// false-alarm share `FALSE_ALARM` — their accuracy there, and the accuracy of every grid point
+/// (z, false-alarm share, accuracy). Thirty cases leave many ties: among the best, the one whose
+/// grid neighbours score best on average (the middle of a plateau, not an edge that one case
+/// more would tip), then the larger, more conservative |z|.
 pub fn tune(
     cases: &[(usize, CaseKind, f64, u64, bool, LabData)],
     library: &Library,
@@ -948,15 +949,15 @@ pub fn tune(
         }
         v.iter().sum::<f64>() / v.len().max(1) as f64
     };
-    let mut best = (0, 0);
+    let fixed = TUNING_FALSE_ALARM
+        .iter()
+        .position(|&m| m == super::FALSE_ALARM)
+        .expect("the fixed false-alarm share is on the grid");
+    let mut best = (0, fixed);
     for i in 0..nz {
-        for j in 0..nm {
-            let (bi, bj) = best;
-            let key = (acc[i][j], neighbours(i, j));
-            let best_key = (acc[bi][bj], neighbours(bi, bj));
-            if key >= best_key {
-                best = (i, j);
-            }
+        let (bi, bj) = best;
+        if (acc[i][fixed], neighbours(i, fixed)) >= (acc[bi][bj], neighbours(bi, bj)) {
+            best = (i, fixed);
         }
     }
     let grid = (0..nz)
