@@ -213,17 +213,18 @@ fn the_reduced_selftest_scores_blind_cases() {
         assert_eq!(c["expected_shift"].is_f64(), effect, "{c}");
     }
     assert_eq!(report["detectability"].as_array().unwrap().len(), 7 * 3);
-    // The tuning grid is reported whole, and the chosen pair is its best on the tuning cases.
+    // The false-alarm share is the fixed one, not tuned; the tuning grid is reported whole, and
+    // the chosen |z| is the best of the fixed share's column on the tuning cases.
+    let alarm = report["thresholds"]["false_alarm"].as_f64().unwrap();
+    assert_eq!(alarm, rockdem::gap::FALSE_ALARM);
     let grid = report["tuning_grid"].as_array().unwrap();
     assert_eq!(grid.len(), 6 * 6);
     let best = grid
         .iter()
+        .filter(|g| g[1].as_f64() == Some(alarm))
         .map(|g| g[2].as_f64().unwrap())
         .fold(0.0, f64::max);
     assert_eq!(report["tuning_accuracy"].as_f64().unwrap(), best);
-    // An effect may be named on at most the 20 % of no-effect records the aim allows.
-    let alarm = report["thresholds"]["false_alarm"].as_f64().unwrap();
-    assert!(alarm > 0.0 && alarm <= 0.2, "{alarm}");
     for c in cases {
         let dir = out
             .join("cases")
