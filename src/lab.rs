@@ -156,28 +156,31 @@ impl LabRecord {
             ("cd_mpa", self.cd_mpa),
             ("ae_peak_stress_mpa", self.ae_peak_stress_mpa),
         ];
-        for (name, m) in scalars {
-            let Some(m) = m else { continue };
-            let ok = if name == "poisson" {
+        // A measured value: positive, or a ratio in (−1, 1) for a Poisson's ratio; its sd positive.
+        let check = |field: &str, m: &Measured, ratio: bool| {
+            let ok = if ratio {
                 m.value.is_finite() && m.value > -1.0 && m.value < 1.0
             } else {
                 m.value.is_finite() && m.value > 0.0
             };
             if !ok {
-                return bad(
-                    &format!("{name}.value"),
-                    format!("{}", m.value),
-                    if name == "poisson" {
-                        "must lie in (-1, 1)"
-                    } else {
-                        "must be a positive number"
-                    },
-                );
+                let why = if ratio {
+                    "must lie in (-1, 1)"
+                } else {
+                    "must be a positive number"
+                };
+                return bad(&format!("{field}.value"), format!("{}", m.value), why);
             }
-            if let Some(sd) = m.sd {
-                if !(sd.is_finite() && sd > 0.0) {
-                    return bad(&format!("{name}.sd"), format!("{sd}"), "must be positive");
+            match m.sd {
+                Some(sd) if !(sd.is_finite() && sd > 0.0) => {
+                    bad(&format!("{field}.sd"), format!("{sd}"), "must be positive")
                 }
+                _ => Ok(()),
+            }
+        };
+        for (name, m) in scalars {
+            if let Some(m) = m {
+                check(name, &m, name == "poisson")?;
             }
         }
         for (k, c) in self.confined.iter().enumerate() {
@@ -188,6 +191,7 @@ impl LabRecord {
                     "must be a positive number",
                 );
             }
+            check(&format!("confined[{k}].peak_mpa"), &c.peak_mpa, false)?;
             if !(c.peak_mpa.value.is_finite() && c.peak_mpa.value > c.sigma3_mpa) {
                 return bad(
                     &format!("confined[{k}].peak_mpa.value"),
@@ -195,23 +199,8 @@ impl LabRecord {
                     "must exceed the confining stress",
                 );
             }
-            if let Some(p) = c.poisson {
-                if !(p.value.is_finite() && p.value > -1.0 && p.value < 1.0) {
-                    return bad(
-                        &format!("confined[{k}].poisson.value"),
-                        format!("{}", p.value),
-                        "must lie in (-1, 1)",
-                    );
-                }
-                if let Some(sd) = p.sd {
-                    if !(sd.is_finite() && sd > 0.0) {
-                        return bad(
-                            &format!("confined[{k}].poisson.sd"),
-                            format!("{sd}"),
-                            "must be positive",
-                        );
-                    }
-                }
+            if let Some(p) = &c.poisson {
+                check(&format!("confined[{k}].poisson"), p, true)?;
             }
         }
         if self.ucs_mpa.is_none() && (self.tensile_mpa.is_some() || !self.confined.is_empty()) {
@@ -455,6 +444,12 @@ mod tests {
         )
         .unwrap_err();
         assert!(e.to_string().contains("confined[0].poisson.value"), "{e}");
+        let e = LabRecord::from_ron_str(
+            "LabRecord(version: 1, ucs_mpa: Some((value: 100.0)), confined: [(sigma3_mpa: 10.0, peak_mpa: (value: 150.0, sd: Some(-2.0)))])",
+            "lab.ron",
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("confined[0].peak_mpa.sd"), "{e}");
     }
 
     #[test]

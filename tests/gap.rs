@@ -114,7 +114,7 @@ fn base_seeds_below_seeds_is_refused() {
         "{stderr}"
     );
     assert!(!out.exists());
-    // One seed has no seed-to-seed spread: refused by the argument parser, before anything runs.
+    // One seed has no seed-to-seed spread: refused before anything runs.
     let r = rockdem()
         .args(["--quiet", "gap", "selftest", "--seeds", "1", "--out"])
         .arg(&out)
