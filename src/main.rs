@@ -236,7 +236,7 @@ enum GapAction {
     /// Blind test of the diagnosis: synthetic lab records from the model with one effect
     /// switched on at a random strength (or none, or a change the library does not hold: a
     /// contact stiffness ratio kn/ks × 2–3, bond shear strengths × 0.45–0.65), a fresh seed and
-    /// measurement noise, each diagnosed from its record alone. Thresholds are tuned on a separate set of cases.
+    /// measurement noise, each diagnosed from its record alone. The residual threshold |z| is tuned on a separate set of cases (the false-alarm share is fixed at 5 %).
     /// Writes DIR/selftest.md (confusion matrix, top-1 accuracy, false positives, held-out
     /// shrink, how visible each library strength is), selftest.json and DIR/cases/NNN/ (each
     /// record and its hidden truth).
