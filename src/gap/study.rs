@@ -690,9 +690,7 @@ impl CaseKind {
         match self {
             CaseKind::None => (base.clone(), 0.0),
             CaseKind::Library(e) => {
-                let g = e.grid();
-                let (lo, hi) = (e.axis(g[0]), e.axis(g[2]));
-                let strength = e.strength_at(lo + u * (hi - lo));
+                let strength = e.strength_at(case_axis(e, u));
                 (e.apply(base, strength), strength)
             }
             CaseKind::StiffnessRatio => {
@@ -709,6 +707,34 @@ impl CaseKind {
                 (s, f)
             }
         }
+    }
+}
+
+/// How near the base a case's strength may lie, as a share of the way from the base to the end
+/// of its range on that side. Only the ranges that run across the base need it (the Weibull
+/// modulus, ~4.5 being the base's spread, and the resolution, 1 being the base itself): a draw
+/// there is a record without an effect labelled as one. Every other range starts at least 17 %
+/// of the way from the base (platen friction and rolling resistance 0.1 of 0.6).
+pub const CASE_NEAR_BASE: f64 = 0.25;
+
+/// The axis coordinate of effect `e` at uniform draw `u` ∈ [0, 1): uniform over the library's
+/// range (its lowest to its highest grid strength), less the band of `CASE_NEAR_BASE` on each
+/// side of the base where the range runs across it.
+pub fn case_axis(e: Effect, u: f64) -> f64 {
+    let g = e.grid();
+    let (a, b) = (e.axis(g[0]), e.axis(g[2]));
+    let (lo, hi) = (a.min(b), a.max(b));
+    let off = e.off();
+    if off <= lo || off >= hi {
+        return lo + u * (hi - lo);
+    }
+    let keep = 1.0 - CASE_NEAR_BASE;
+    let below = keep * (off - lo);
+    let t = u * keep * (hi - lo);
+    if t < below {
+        lo + t
+    } else {
+        off + CASE_NEAR_BASE * (hi - off) + (t - below)
     }
 }
 
@@ -1256,6 +1282,30 @@ mod tests {
     /// adds exactly 2 to the base on the same packings sits exactly 2 above the base's mean
     /// over all its seeds, though its own seeds' mean is not (β = 1); a resolution entry (new
     /// packings) keeps its own mean.
+    /// Cases are drawn over the whole range, less a quarter of the way to the base on each side
+    /// where the range crosses it: the resolution's ends are reached, 1.0 (the base) is not.
+    #[test]
+    fn case_strengths_keep_off_the_base() {
+        let at = |u: f64| Effect::Resolution.strength_at(case_axis(Effect::Resolution, u));
+        assert!((at(0.0) - 0.75).abs() < 1e-12);
+        assert!((at(1.0) - 2.0).abs() < 1e-12);
+        let (near_below, near_above) = (0.75f64.ln() * 0.25, 2f64.ln() * 0.25);
+        let mut sides = [0usize; 2];
+        for k in 0..1000 {
+            let a = case_axis(Effect::Resolution, (k as f64 + 0.5) / 1000.0);
+            assert!(a <= near_below + 1e-12 || a >= near_above - 1e-12, "{a}");
+            sides[usize::from(a > 0.0)] += 1;
+        }
+        // Uniform over what is kept: the shares are the kept lengths' (0.216 and 0.520 of ln).
+        let share = sides[0] as f64 / 1000.0;
+        let expected = -0.75f64.ln() / (2f64.ln() - 0.75f64.ln());
+        assert!((share - expected).abs() < 2e-3, "{share} {expected}");
+        // A range that does not cross the base is drawn whole.
+        let g = Effect::Microcracks.grid();
+        assert_eq!(case_axis(Effect::Microcracks, 0.0), g[0]);
+        assert!((case_axis(Effect::Microcracks, 0.5) - 0.5 * (g[0] + g[2])).abs() < 1e-12);
+    }
+
     #[test]
     fn paired_entries_carry_their_change_onto_the_base_mean() {
         let seeds = LibrarySeeds::new(3, 8);
