@@ -684,7 +684,8 @@ impl CaseKind {
         }
     }
 
-    /// The scene of a case of this kind at uniform draw `u` ∈ [0, 1) of its strength range,
+    /// The scene of a case of this kind at uniform draw `u` ∈ [0, 1) of its strength range
+    /// (`case_axis` for a library effect),
     /// and the strength.
     pub fn apply(self, base: &Scene, u: f64) -> (Scene, f64) {
         match self {
@@ -1278,10 +1279,6 @@ mod tests {
         }
     }
 
-    /// Packings that shift every configuration alike (common random numbers): an entry that
-    /// adds exactly 2 to the base on the same packings sits exactly 2 above the base's mean
-    /// over all its seeds, though its own seeds' mean is not (β = 1); a resolution entry (new
-    /// packings) keeps its own mean.
     /// Cases are drawn over the whole range, less a quarter of the way to the base on each side
     /// where the range crosses it: the resolution's ends are reached, 1.0 (the base) is not.
     #[test]
@@ -1306,6 +1303,10 @@ mod tests {
         assert!((case_axis(Effect::Microcracks, 0.5) - 0.5 * (g[0] + g[2])).abs() < 1e-12);
     }
 
+    /// Packings that shift every configuration alike (common random numbers): an entry that
+    /// adds exactly 2 to the base on the same packings sits exactly 2 above the base's mean
+    /// over all its seeds, though its own seeds' mean is not (β = 1); a resolution entry (new
+    /// packings) keeps its own mean.
     #[test]
     fn paired_entries_carry_their_change_onto_the_base_mean() {
         let seeds = LibrarySeeds::new(3, 8);
