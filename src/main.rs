@@ -263,6 +263,12 @@ enum GapAction {
         /// 20 blind cases the aim asks for at the least.
         #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
         scoring: Option<u64>,
+        /// Specimens of each test (UCS, Brazilian, confined) per synthetic record, 2 to 16
+        /// (default 5, the ISRM suggested methods' least; 3 with --quick). A record's noise falls
+        /// as 1/√specimens, so this says how much lab data a diagnosis needs. Case k's first
+        /// specimens are the same runs at any count: a larger count reuses the smaller's.
+        #[arg(long, value_parser = clap::value_parser!(u64).range(2..=16))]
+        specimens: Option<u64>,
         #[command(flatten)]
         options: GapArgs,
     },
@@ -558,6 +564,7 @@ fn main() {
                 seed,
                 tuning,
                 scoring,
+                specimens,
                 options,
             }) => {
                 let mut plan = if *quick {
@@ -567,6 +574,7 @@ fn main() {
                 };
                 plan.tuning = tuning.map_or(plan.tuning, |n| n as usize);
                 plan.scoring = scoring.map_or(plan.scoring, |n| n as usize);
+                plan.specimens = specimens.map_or(plan.specimens, |n| n as usize);
                 options.options(*quick).map_err(Into::into).and_then(|o| {
                     cmd_gap_selftest(scene.as_deref(), *seed, out, &o, plan, cli.quiet)
                 })

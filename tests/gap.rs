@@ -88,10 +88,11 @@ fn bad_lab_records_fail_with_status_2_and_the_place() {
     );
 }
 
-/// Fewer base seeds than entry seeds cannot pair the entries with the base's packings: an
-/// error before anything runs, not a silent change of the number asked for.
+/// Counts the self-test cannot honour are an error before anything runs, not a silent change of
+/// the number asked for: fewer base seeds than entry seeds (the entries could not be paired
+/// with the base's packings), one seed, records of 1 or of 17 specimens.
 #[test]
-fn base_seeds_below_seeds_is_refused() {
+fn selftest_counts_it_cannot_honour_are_refused() {
     let out = scratch("seeds").join("out");
     let r = rockdem()
         .args([
@@ -124,6 +125,19 @@ fn base_seeds_below_seeds_is_refused() {
     assert_eq!(r.status.code(), Some(2), "{stderr}");
     assert!(stderr.contains("--seeds"), "{stderr}");
     assert!(!out.exists());
+    // A record of one specimen has no specimen-to-specimen spread; 17 would reach the next
+    // case's packings (`case_seed`).
+    for n in ["1", "17"] {
+        let r = rockdem()
+            .args(["--quiet", "gap", "selftest", "--specimens", n, "--out"])
+            .arg(&out)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(2), "{stderr}");
+        assert!(stderr.contains("--specimens"), "{stderr}");
+        assert!(!out.exists());
+    }
 }
 
 /// The shipped Heishan record against a small specimen: calibration, library, diagnosis and

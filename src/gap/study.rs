@@ -1004,7 +1004,8 @@ pub fn case_rng(seed: u64, k: usize) -> rand_chacha::ChaCha8Rng {
     rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ (0x5E1F_7E57 + k as u64 * 7919))
 }
 
-/// The seed of case `k`'s specimens: far from the library's.
+/// The seed of case `k`'s first specimen (specimen j has this + j): far from the library's,
+/// and 17 apart, so a record's up to 16 specimens never share a packing with the next case's.
 pub fn case_seed(base: &Scene, k: usize) -> u64 {
     base.seed.wrapping_add(100_000 + 17 * k as u64)
 }
