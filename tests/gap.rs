@@ -115,27 +115,21 @@ fn selftest_counts_it_cannot_honour_are_refused() {
         "{stderr}"
     );
     assert!(!out.exists());
-    // One seed has no seed-to-seed spread: refused before anything runs.
-    let r = rockdem()
-        .args(["--quiet", "gap", "selftest", "--seeds", "1", "--out"])
-        .arg(&out)
-        .output()
-        .unwrap();
-    let stderr = String::from_utf8_lossy(&r.stderr);
-    assert_eq!(r.status.code(), Some(2), "{stderr}");
-    assert!(stderr.contains("--seeds"), "{stderr}");
-    assert!(!out.exists());
-    // A record of one specimen has no specimen-to-specimen spread; 17 would reach the next
-    // case's packings (`case_seed`).
-    for n in ["1", "17"] {
+    // One seed has no seed-to-seed spread; a record of one specimen has no specimen-to-specimen
+    // spread; 17 specimens would reach the next case's packings (`case_seed`).
+    for (flag, n) in [
+        ("--seeds", "1"),
+        ("--specimens", "1"),
+        ("--specimens", "17"),
+    ] {
         let r = rockdem()
-            .args(["--quiet", "gap", "selftest", "--specimens", n, "--out"])
+            .args(["--quiet", "gap", "selftest", flag, n, "--out"])
             .arg(&out)
             .output()
             .unwrap();
         let stderr = String::from_utf8_lossy(&r.stderr);
-        assert_eq!(r.status.code(), Some(2), "{stderr}");
-        assert!(stderr.contains("--specimens"), "{stderr}");
+        assert_eq!(r.status.code(), Some(2), "{flag} {n}: {stderr}");
+        assert!(stderr.contains(flag), "{stderr}");
         assert!(!out.exists());
     }
 }
