@@ -267,7 +267,8 @@ enum GapAction {
         /// (default 5, the ISRM suggested methods' least; 3 with --quick). A record's noise falls
         /// as 1/√specimens, so this says how much lab data a diagnosis needs. Case k's first
         /// specimens are the same runs at any count: a larger count reuses the smaller's.
-        #[arg(long, value_parser = clap::value_parser!(u64).range(2..=16))]
+        #[arg(long, value_parser = clap::value_parser!(u64)
+            .range(2..=rockdem::gap::study::MAX_SPECIMENS as u64))]
         specimens: Option<u64>,
         #[command(flatten)]
         options: GapArgs,

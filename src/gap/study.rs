@@ -685,8 +685,7 @@ impl CaseKind {
     }
 
     /// The scene of a case of this kind at uniform draw `u` ∈ [0, 1) of its strength range
-    /// (`case_axis` for a library effect),
-    /// and the strength.
+    /// (`case_axis` for a library effect), and the strength.
     pub fn apply(self, base: &Scene, u: f64) -> (Scene, f64) {
         match self {
             CaseKind::None => (base.clone(), 0.0),
@@ -1004,10 +1003,16 @@ pub fn case_rng(seed: u64, k: usize) -> rand_chacha::ChaCha8Rng {
     rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ (0x5E1F_7E57 + k as u64 * 7919))
 }
 
+/// The most specimens a synthetic record may hold: `case_seed` spaces the cases' seeds by one
+/// more than this.
+pub const MAX_SPECIMENS: usize = 16;
+
 /// The seed of case `k`'s first specimen (specimen j has this + j): far from the library's,
-/// and 17 apart, so a record's up to 16 specimens never share a packing with the next case's.
+/// and `MAX_SPECIMENS` + 1 apart, so a record's specimens never share a packing with the next
+/// case's.
 pub fn case_seed(base: &Scene, k: usize) -> u64 {
-    base.seed.wrapping_add(100_000 + 17 * k as u64)
+    base.seed
+        .wrapping_add(100_000 + (MAX_SPECIMENS as u64 + 1) * k as u64)
 }
 
 /// How many blind cases the self-test makes and how big each record is.
@@ -1017,7 +1022,7 @@ pub struct SelftestPlan {
     pub tuning: usize,
     /// Cases per class that are scored.
     pub scoring: usize,
-    /// Specimens per synthetic record (of each test).
+    /// Specimens per synthetic record (of each test), at most `MAX_SPECIMENS`.
     pub specimens: usize,
 }
 
