@@ -93,7 +93,8 @@ pub struct LabRecord {
     pub curves: Vec<String>,
     /// The UCS specimens' crack map (all `specimens` of them): a CSV file with columns `x`, `y`
     /// (position as a fraction of the specimen's width and height, from its lower left corner),
-    /// `angle_deg` and `kind` (`tensile` or `shear`). Default None.
+    /// `angle_deg`, `kind` (`tensile` or `shear`) and, optionally, `specimen` (a whole number
+    /// naming the specimen; without it the map is one specimen's). Default None.
     #[serde(default)]
     pub crack_map: Option<String>,
     /// The observables the model is calibrated on (the rest are held out and judged). Default
@@ -282,19 +283,31 @@ pub fn parse_curve(text: &str, file: &str) -> Result<Vec<(f64, f64)>, CsvError> 
     Ok(rows.into_iter().map(|r| (r[0], r[1] * 1e6)).collect())
 }
 
-/// A crack of a crack map: position as fractions of the specimen box, angle, and whether it is
-/// tensile.
+/// A crack of a crack map: position as fractions of the specimen box, angle, whether it is
+/// tensile, and which specimen of the record it is in.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct MapCrack {
     pub x: f64,
     pub y: f64,
     pub angle_deg: f64,
     pub tensile: bool,
+    #[serde(default)]
+    pub specimen: u32,
 }
 
-/// Reads a crack-map CSV (`x`, `y`, `angle_deg`, `kind`).
+/// Reads a crack-map CSV (`x`, `y`, `angle_deg`, `kind`, and `specimen` if the header has it;
+/// otherwise every crack is specimen 0's).
 pub fn parse_crack_map(text: &str, file: &str) -> Result<Vec<MapCrack>, CsvError> {
-    read_rows(text, file, &["x", "y", "angle_deg", "kind"])?
+    let by_specimen = text
+        .lines()
+        .next()
+        .is_some_and(|h| h.split(',').any(|c| c.trim() == "specimen"));
+    let names: &[&str] = if by_specimen {
+        &["x", "y", "angle_deg", "kind", "specimen"]
+    } else {
+        &["x", "y", "angle_deg", "kind"]
+    };
+    read_rows(text, file, names)?
         .into_iter()
         .map(|(line, f)| {
             let tensile = match f[3].as_str() {
@@ -313,6 +326,14 @@ pub fn parse_crack_map(text: &str, file: &str) -> Result<Vec<MapCrack>, CsvError
                 y: number(&f[1], "y", file, line)?,
                 angle_deg: number(&f[2], "angle_deg", file, line)?,
                 tensile,
+                specimen: match f.get(4) {
+                    Some(v) => v.parse().map_err(|_| CsvError {
+                        file: file.into(),
+                        line,
+                        message: format!("field `specimen` = {v:?}: must be a whole number"),
+                    })?,
+                    None => 0,
+                },
             })
         })
         .collect()
@@ -392,14 +413,15 @@ pub fn curve_csv(points: &[(f64, f64)]) -> String {
 
 /// Writes a crack-map CSV that `parse_crack_map` reads.
 pub fn crack_map_csv(cracks: &[MapCrack]) -> String {
-    let mut s = String::from("x,y,angle_deg,kind\n");
+    let mut s = String::from("x,y,angle_deg,kind,specimen\n");
     for c in cracks {
         s.push_str(&format!(
-            "{:.5},{:.5},{:.2},{}\n",
+            "{:.5},{:.5},{:.2},{},{}\n",
             c.x,
             c.y,
             c.angle_deg,
-            if c.tensile { "tensile" } else { "shear" }
+            if c.tensile { "tensile" } else { "shear" },
+            c.specimen
         ));
     }
     s
@@ -461,14 +483,33 @@ mod tests {
         let e = parse_curve("axial_strain,stress_mpa\n0.1,abc\n", "c.csv").unwrap_err();
         assert_eq!((e.line, e.file.as_str()), (2, "c.csv"));
         assert!(e.message.contains("stress_mpa"));
-        let map = vec![MapCrack {
-            x: 0.5,
-            y: 0.25,
-            angle_deg: 80.0,
-            tensile: true,
-        }];
+        let map = vec![
+            MapCrack {
+                x: 0.5,
+                y: 0.25,
+                angle_deg: 80.0,
+                tensile: true,
+                specimen: 0,
+            },
+            MapCrack {
+                x: 0.125,
+                y: 0.75,
+                angle_deg: 10.0,
+                tensile: false,
+                specimen: 3,
+            },
+        ];
         assert_eq!(parse_crack_map(&crack_map_csv(&map), "m.csv").unwrap(), map);
         let e = parse_crack_map("x,y,angle_deg,kind\n0.1,0.2,3,mode1\n", "m.csv").unwrap_err();
         assert!(e.message.contains("kind") && e.line == 2);
+        // Without the column every crack is one specimen's; with it, a bad one is named.
+        let one = parse_crack_map("kind,x,y,angle_deg\nshear,0.1,0.2,3\n", "m.csv").unwrap();
+        assert_eq!(one[0].specimen, 0);
+        let e = parse_crack_map(
+            "x,y,angle_deg,kind,specimen\n0.1,0.2,3,shear,1\n0.1,0.2,3,shear,b\n",
+            "m.csv",
+        )
+        .unwrap_err();
+        assert!(e.message.contains("`specimen`") && e.line == 3, "{e}");
     }
 }

@@ -166,6 +166,7 @@ pub fn run_programme(scene: &Scene, p: &Programme) -> Result<ProgrammeRun> {
             y: (c.pos.y - pattern.lo.y) / size.y,
             angle_deg: c.angle_deg,
             tensile: c.kind == crate::bonds::CrackKind::Tensile,
+            specimen: 0,
         })
         .collect();
     super::crack_observables(&cracks, &mut o);
@@ -1174,6 +1175,12 @@ pub fn run_selftest(
     plan: SelftestPlan,
     progress: &(dyn Fn(&str) + Sync),
 ) -> Result<super::report::SelftestReport> {
+    anyhow::ensure!(
+        (2..=MAX_SPECIMENS).contains(&plan.specimens),
+        "a synthetic record of {} specimens: the self-test takes 2 to {MAX_SPECIMENS} (a record's \
+         seed-to-seed spread needs two; more would reach the next case's packings)",
+        plan.specimens
+    );
     let t0 = std::time::Instant::now();
     let base = match options.particles {
         Some(n) => with_particles(base, n),
@@ -1221,7 +1228,11 @@ pub fn run_selftest(
         for (name, curve) in record.curves.iter().zip(&curves) {
             std::fs::write(case_dir.join(name), lab::curve_csv(curve))?;
         }
-        let cracks: Vec<MapCrack> = run.iter().flat_map(|r| r.cracks.iter().copied()).collect();
+        let cracks: Vec<MapCrack> = run
+            .iter()
+            .zip(0..)
+            .flat_map(|(r, j)| r.cracks.iter().map(move |&c| MapCrack { specimen: j, ..c }))
+            .collect();
         std::fs::write(case_dir.join("cracks.csv"), lab::crack_map_csv(&cracks))?;
         std::fs::write(case_dir.join("lab.ron"), record.to_ron_string())?;
         // The truth, kept apart from the record the diagnosis reads.
@@ -1282,6 +1293,31 @@ mod tests {
             particles: 0,
             wall_s: 0.0,
             key: 0,
+        }
+    }
+
+    /// A library caller gets the CLI's bound too: a record of 1 or of `MAX_SPECIMENS` + 1
+    /// specimens is refused before anything runs or is written.
+    #[test]
+    fn selftest_refuses_records_it_cannot_honour() {
+        let base = Scene::from_ron_str(
+            include_str!("../../scenes/heishan_ucs.ron"),
+            "scenes/heishan_ucs.ron",
+        )
+        .unwrap();
+        let dir = std::env::temp_dir().join(format!("rockdem_refuse_{}", std::process::id()));
+        for specimens in [0, 1, MAX_SPECIMENS + 1] {
+            let plan = SelftestPlan {
+                specimens,
+                ..SelftestPlan::quick()
+            };
+            let err = run_selftest(&base, &dir, &GapOptions::default(), plan, &|_| {})
+                .expect_err("refused");
+            assert!(
+                err.to_string().contains(&format!("{specimens} specimens")),
+                "{err}"
+            );
+            assert!(!dir.exists(), "nothing written for {specimens}");
         }
     }
 
