@@ -212,6 +212,16 @@ fn the_reduced_selftest_scores_blind_cases() {
     // --quick: 2 seeds for every configuration, 2 knob runs.
     assert_eq!(report["base_seeds"], 2);
     assert_eq!(report["library_runs"], 22 * 2 + 2);
+    // The packings it took: the library's two from the scene's seed, the cases' far from them
+    // and `MAX_SPECIMENS` + 1 apart (30 cases of 3 specimens).
+    let packings = |key: &str| {
+        let p = report[key].as_array().unwrap();
+        (p[0].as_u64().unwrap(), p[1].as_u64().unwrap())
+    };
+    let (lib, case) = (packings("library_packings"), packings("case_packings"));
+    assert_eq!(lib.1, lib.0 + 1);
+    let spacing = rockdem::gap::study::MAX_SPECIMENS as u64 + 1;
+    assert_eq!(case, (lib.0 + 100_000, lib.0 + 100_000 + spacing * 29 + 2));
     let correct = scoring.iter().filter(|c| c["correct"] == true).count();
     let top1 = report["top1_accuracy"].as_f64().unwrap();
     assert!((top1 - correct as f64 / 20.0).abs() < 1e-12);
@@ -263,6 +273,13 @@ fn the_reduced_selftest_scores_blind_cases() {
         let limit = d["improvement_limit"].as_f64().unwrap();
         assert!(limit.is_finite() && limit >= 0.0, "{limit}");
         assert!(record.contains("curve_2.csv"), "{record}");
+        // The crack map names each crack's specimen (the pattern observables are averaged
+        // over specimens); every specimen of the three broke bonds.
+        let map = std::fs::read_to_string(dir.join("cracks.csv")).unwrap();
+        let cracks = rockdem::lab::parse_crack_map(&map, "cracks.csv").unwrap();
+        let specimens: std::collections::BTreeSet<u32> =
+            cracks.iter().map(|c| c.specimen).collect();
+        assert_eq!(specimens.into_iter().collect::<Vec<_>>(), [0, 1, 2]);
     }
     // The reduced self-test is a check of the pipeline, not the figure of merit (that is the
     // full one in the README): it must still beat chance over 10 classes (10 %) clearly.

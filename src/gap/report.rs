@@ -485,6 +485,10 @@ pub struct SelftestReport {
     pub base_seeds: usize,
     /// Specimens per synthetic record.
     pub specimens: usize,
+    /// The scene seeds (packings) the library's runs and the cases' runs take, first and last:
+    /// two self-tests whose ranges meet share packings, and are not independent checks.
+    pub library_packings: (u64, u64),
+    pub case_packings: (u64, u64),
     pub cases: Vec<CaseResult>,
     pub thresholds: Thresholds,
     pub tuning_accuracy: f64,
@@ -605,6 +609,8 @@ impl SelftestReport {
             detectability: Vec::new(),
             tuning_grid: Vec::new(),
             specimens: 0,
+            library_packings: (0, 0),
+            case_packings: (0, 0),
             cases,
         }
     }
@@ -640,6 +646,11 @@ pub fn write_selftest(dir: &Path, r: &SelftestReport) -> Result<()> {
         r.seeds,
         r.base_seeds,
         r.wall_s
+    )?;
+    writeln!(
+        md,
+        "Packings (scene seeds): the library's {}–{}, the cases' {}–{}. A self-test whose ranges meet these shares packings with this one and is not an independent check of it.\n",
+        r.library_packings.0, r.library_packings.1, r.case_packings.0, r.case_packings.1
     )?;
     writeln!(
         md,

@@ -1265,6 +1265,14 @@ pub fn run_selftest(
     );
     report.tuning_grid = tuning_grid;
     report.specimens = plan.specimens;
+    report.library_packings = (
+        seed_of(&base, 0),
+        seed_of(&base, options.library_seeds().base() - 1),
+    );
+    report.case_packings = (
+        case_seed(&base, 0),
+        case_seed(&base, specs.len() - 1).wrapping_add(plan.specimens as u64 - 1),
+    );
     // How visible each library strength is to a record like the cases' (the first one's
     // uncertainties: every case record has the same observables and default sds).
     if let Some(first) = cases.first() {
