@@ -298,10 +298,9 @@ pub struct MapCrack {
 /// Reads a crack-map CSV (`x`, `y`, `angle_deg`, `kind`, and `specimen` if the header has it;
 /// otherwise every crack is specimen 0's).
 pub fn parse_crack_map(text: &str, file: &str) -> Result<Vec<MapCrack>, CsvError> {
-    let by_specimen = text
-        .lines()
-        .next()
-        .is_some_and(|h| h.split(',').any(|c| c.trim() == "specimen"));
+    let by_specimen = csv_reader(text)
+        .headers()
+        .is_ok_and(|h| h.iter().any(|c| c == "specimen"));
     let names: &[&str] = if by_specimen {
         &["x", "y", "angle_deg", "kind", "specimen"]
     } else {
@@ -351,15 +350,20 @@ fn parse_columns(text: &str, file: &str, names: &[&str]) -> Result<Vec<Vec<f64>>
         .collect()
 }
 
+/// The one way the lab's CSV files are read: header first, fields trimmed.
+fn csv_reader(text: &str) -> csv::Reader<&[u8]> {
+    csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .from_reader(text.as_bytes())
+}
+
 /// The named columns of every row of a CSV with a header, with each row's line number.
 fn read_rows(
     text: &str,
     file: &str,
     names: &[&str],
 ) -> Result<Vec<(usize, Vec<String>)>, CsvError> {
-    let mut reader = csv::ReaderBuilder::new()
-        .trim(csv::Trim::All)
-        .from_reader(text.as_bytes());
+    let mut reader = csv_reader(text);
     let header = reader.headers().map_err(|e| CsvError {
         file: file.into(),
         line: 1,
@@ -505,6 +509,18 @@ mod tests {
         // Without the column every crack is one specimen's; with it, a bad one is named.
         let one = parse_crack_map("kind,x,y,angle_deg\nshear,0.1,0.2,3\n", "m.csv").unwrap();
         assert_eq!(one[0].specimen, 0);
+        // The header is read as the rows are (quoted, spaced), so the column is not missed.
+        for header in [
+            "x,y,angle_deg,kind,\"specimen\"",
+            "x, y, angle_deg, kind,  specimen",
+        ] {
+            let map = format!("{header}\n0.1,0.2,3,shear,2\n");
+            assert_eq!(
+                parse_crack_map(&map, "m.csv").unwrap()[0].specimen,
+                2,
+                "{header}"
+            );
+        }
         let e = parse_crack_map(
             "x,y,angle_deg,kind,specimen\n0.1,0.2,3,shear,1\n0.1,0.2,3,shear,b\n",
             "m.csv",
