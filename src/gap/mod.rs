@@ -1042,11 +1042,13 @@ fn null_improvements(profiles: &Profiles, lab: &LabObservables, library: &Librar
                 .collect()
         })
         .collect();
-    let scale: Vec<f64> = (0..profiles.held.len())
-        .map(|i| {
-            let v = pool.iter().map(|d| d[i] * d[i]).sum::<f64>() / pool.len().max(1) as f64;
-            1.0 / v.sqrt().max(1e-300)
-        })
+    // In units of the pooled σ_model, not of the deviations' own rms: the pooled σ is a median
+    // of configuration variances, which a heavy-tailed observable's rare outlying runs pass by,
+    // and the simulated records must scatter as real ones do, tails and all.
+    let scale: Vec<f64> = profiles
+        .held
+        .iter()
+        .map(|h| 1.0 / base.sd.get(h.0).copied().unwrap_or(0.0).max(1e-300))
         .collect();
     // A unit-variance draw of the model's scatter: the mean of `k` pooled deviations × √k.
     let k = 5;
