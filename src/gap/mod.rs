@@ -1008,9 +1008,13 @@ struct Null {
 /// a new packing), and specimens whose observables scatter together (a strong packing has a
 /// low σt/UCS and a high confinement gain at once). A record is the base's means plus the
 /// model's scatter over the record's specimens and over the base's seeds — sums of the
-/// library's own departures (`Library::deviations`, standardised), so they scatter together as
-/// the model's specimens do — plus the lab's measurement noise, each scaled to its share of the
-/// residual variance. Without deviations the model's scatter is drawn independent normal.
+/// library's own departures (`Library::deviations`, in units of the pooled σ_model), so they
+/// scatter together and with the tails the model's specimens have — plus the lab's measurement
+/// noise, each scaled to its share of the residual variance. Without deviations the model's
+/// scatter is drawn independent normal. Blind seed 2000 showed why the units matter: drawn at
+/// unit variance, the simulated records scattered as the pooled σ says, and 3 of its 6 no-effect
+/// records were named an effect; the runs' own departures are up to 1.8 × wider in the
+/// heavy-tailed observables (σt/UCS, CI/UCS), and with them 1 of the 6 is (docs/gap-selftest.md).
 /// Deterministic: a fixed stream.
 fn null_improvements(profiles: &Profiles, lab: &LabObservables, library: &Library) -> Null {
     use rand::{Rng, SeedableRng};
@@ -1030,7 +1034,7 @@ fn null_improvements(profiles: &Profiles, lab: &LabObservables, library: &Librar
             (ss / m.sqrt(), ss / n.sqrt(), ls / m.sqrt())
         })
         .collect();
-    // The deviations standardised per observable, kept where they have every one.
+    // The deviations, kept where they have every held-out observable.
     let pool: Vec<Vec<f64>> = library
         .deviations
         .iter()
@@ -1048,7 +1052,10 @@ fn null_improvements(profiles: &Profiles, lab: &LabObservables, library: &Librar
     let scale: Vec<f64> = profiles
         .held
         .iter()
-        .map(|h| 1.0 / base.sd.get(h.0).copied().unwrap_or(0.0).max(1e-300))
+        .map(|h| match base.sd.get(h.0).copied().unwrap_or(0.0) {
+            s if s > 0.0 => 1.0 / s,
+            _ => 0.0,
+        })
         .collect();
     // A unit-variance draw of the model's scatter: the mean of `k` pooled deviations × √k.
     let k = 5;
