@@ -1057,7 +1057,8 @@ fn null_improvements(profiles: &Profiles, lab: &LabObservables, library: &Librar
             _ => 0.0,
         })
         .collect();
-    // A unit-variance draw of the model's scatter: the mean of `k` pooled deviations × √k.
+    // A draw of the model's scatter in units of σ_model: the mean of `k` pooled deviations × √k
+    // (the runs' own variance over σ_model²; the normal stand-in has unit variance).
     let k = 5;
     let scatter = |rng: &mut rand_chacha::ChaCha8Rng, out: &mut Vec<f64>| {
         out.clear();
@@ -1472,6 +1473,74 @@ mod tests {
             assert!((penalty - 1.0).abs() < 0.25, "penalty {penalty}");
             assert_eq!(d.verdict, Verdict::NoSignificantGap);
         }
+    }
+
+    /// The simulated no-effect records scatter as the library's runs do, not as the pooled σ
+    /// says: with departures twice σ_model in ci_ratio the only line's fit to noise grows by the
+    /// ratio r of the real residual variance to the one z is measured in, so the penalty is r and
+    /// the limit r × 1.706 (the one-way line of the test above: 95 % quantile of max(0, Z)² less
+    /// its mean, r × (2.706 − 1)). Here r = (4·σ² + 4·σ²/3 + σ²)/(σ² + σ² + σ²/3) = 2.714 for
+    /// lab and model σ alike over 3 seeds. Tolerances: the quantile of 1000 records and a pool
+    /// of 40 departures, as above.
+    #[test]
+    fn the_null_scatters_as_the_library_runs_do() {
+        let sd = obs(&[("ci_ratio", 0.02), ("poisson", 0.01)]);
+        let sample = |m: Observables| Sample {
+            mean: m,
+            sd: sd.clone(),
+            n: 3,
+        };
+        let limit_and_penalty = |width: f64| {
+            // 40 departures evenly spread, rms `width` × σ_model in ci_ratio and 1 × in poisson.
+            let deviations = (0..40)
+                .map(|k| {
+                    let u = 3f64.sqrt() * (2.0 * (k as f64 + 0.5) / 40.0 - 1.0);
+                    let v = 3f64.sqrt() * (2.0 * (((k * 17) % 40) as f64 + 0.5) / 40.0 - 1.0);
+                    obs(&[("ci_ratio", 0.02 * width * u), ("poisson", 0.01 * v)])
+                })
+                .collect();
+            let entries = Effect::Microcracks
+                .grid()
+                .iter()
+                .map(|&p| {
+                    let shifted = obs(&[("ci_ratio", 0.8 - 10.0 * p), ("poisson", 0.2)]);
+                    (Effect::Microcracks, p, sample(shifted))
+                })
+                .collect();
+            let library = Library {
+                base: sample(obs(&[("ci_ratio", 0.8), ("poisson", 0.2)])),
+                entries,
+                sensitivity: Vec::new(),
+                deviations,
+            };
+            let lab = LabObservables {
+                value: obs(&[("ci_ratio", 0.8), ("poisson", 0.2)]),
+                sd: sd.clone(),
+                specimens: Observables::new(),
+            };
+            let t = Thresholds {
+                z_significant: 3.0,
+                false_alarm: 0.05,
+            };
+            let d = diagnose(&lab, &[], &library, &t);
+            let penalty = d
+                .ranking
+                .iter()
+                .find(|c| c.effect.is_some())
+                .unwrap()
+                .penalty;
+            (d.improvement_limit, penalty)
+        };
+        let (limit, penalty) = limit_and_penalty(1.0);
+        assert!((limit - 1.706).abs() < 0.6, "width 1: limit {limit}");
+        assert!((penalty - 1.0).abs() < 0.25, "width 1: penalty {penalty}");
+        let r = (4.0 + 4.0 / 3.0 + 1.0) / (2.0 + 1.0 / 3.0);
+        let (limit, penalty) = limit_and_penalty(2.0);
+        assert!(
+            (limit - r * 1.706).abs() < 0.35 * r * 1.706,
+            "width 2: limit {limit}"
+        );
+        assert!((penalty - r).abs() < 0.25 * r, "width 2: penalty {penalty}");
     }
 
     fn obs(pairs: &[(&str, f64)]) -> Observables {
