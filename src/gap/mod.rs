@@ -1428,37 +1428,8 @@ mod tests {
     /// the quantile to ±0.22, so 0.6.
     #[test]
     fn improvement_limit_is_the_no_effect_quantile() {
-        let sd = obs(&[("ci_ratio", 0.02), ("poisson", 0.01)]);
-        let sample = |m: Observables| Sample {
-            mean: m,
-            sd: sd.clone(),
-            n: 3,
-        };
-        let entries = Effect::Microcracks
-            .grid()
-            .iter()
-            .map(|&p| {
-                let shifted = obs(&[("ci_ratio", 0.8 - 10.0 * p), ("poisson", 0.2)]);
-                (Effect::Microcracks, p, sample(shifted))
-            })
-            .collect();
-        let library = Library {
-            base: sample(obs(&[("ci_ratio", 0.8), ("poisson", 0.2)])),
-            entries,
-            sensitivity: Vec::new(),
-            deviations: Vec::new(),
-        };
-        let lab = LabObservables {
-            value: obs(&[("ci_ratio", 0.8), ("poisson", 0.2)]),
-            sd: sd.clone(),
-            specimens: Observables::new(),
-        };
         for (alpha, exact) in [(0.05, 1.706), (0.02, 3.218)] {
-            let t = Thresholds {
-                z_significant: 3.0,
-                false_alarm: alpha,
-            };
-            let d = diagnose(&lab, &[], &library, &t);
+            let d = one_way_line_at_the_base(Vec::new(), alpha);
             assert!(
                 (d.improvement_limit - exact).abs() < 0.6,
                 "α = {alpha}: {} against {exact}",
@@ -1484,12 +1455,6 @@ mod tests {
     /// of 40 departures, as above.
     #[test]
     fn the_null_scatters_as_the_library_runs_do() {
-        let sd = obs(&[("ci_ratio", 0.02), ("poisson", 0.01)]);
-        let sample = |m: Observables| Sample {
-            mean: m,
-            sd: sd.clone(),
-            n: 3,
-        };
         let limit_and_penalty = |width: f64| {
             // 40 departures evenly spread, rms `width` × σ_model in ci_ratio and 1 × in poisson.
             let deviations = (0..40)
@@ -1499,30 +1464,7 @@ mod tests {
                     obs(&[("ci_ratio", 0.02 * width * u), ("poisson", 0.01 * v)])
                 })
                 .collect();
-            let entries = Effect::Microcracks
-                .grid()
-                .iter()
-                .map(|&p| {
-                    let shifted = obs(&[("ci_ratio", 0.8 - 10.0 * p), ("poisson", 0.2)]);
-                    (Effect::Microcracks, p, sample(shifted))
-                })
-                .collect();
-            let library = Library {
-                base: sample(obs(&[("ci_ratio", 0.8), ("poisson", 0.2)])),
-                entries,
-                sensitivity: Vec::new(),
-                deviations,
-            };
-            let lab = LabObservables {
-                value: obs(&[("ci_ratio", 0.8), ("poisson", 0.2)]),
-                sd: sd.clone(),
-                specimens: Observables::new(),
-            };
-            let t = Thresholds {
-                z_significant: 3.0,
-                false_alarm: 0.05,
-            };
-            let d = diagnose(&lab, &[], &library, &t);
+            let d = one_way_line_at_the_base(deviations, 0.05);
             let penalty = d
                 .ranking
                 .iter()
@@ -1541,6 +1483,42 @@ mod tests {
             "width 2: limit {limit}"
         );
         assert!((penalty - r).abs() < 0.25 * r, "width 2: penalty {penalty}");
+    }
+
+    /// The diagnosis, at false-alarm share `alpha` and |z| 3, of a record lying on the base of a
+    /// library with one line (microcracks, moving ci_ratio one way only; poisson fixed), lab and
+    /// model sds alike over 3 seeds, and the library departures `deviations`.
+    fn one_way_line_at_the_base(deviations: Vec<Observables>, alpha: f64) -> Diagnosis {
+        let sd = obs(&[("ci_ratio", 0.02), ("poisson", 0.01)]);
+        let sample = |m: Observables| Sample {
+            mean: m,
+            sd: sd.clone(),
+            n: 3,
+        };
+        let entries = Effect::Microcracks
+            .grid()
+            .iter()
+            .map(|&p| {
+                let shifted = obs(&[("ci_ratio", 0.8 - 10.0 * p), ("poisson", 0.2)]);
+                (Effect::Microcracks, p, sample(shifted))
+            })
+            .collect();
+        let library = Library {
+            base: sample(obs(&[("ci_ratio", 0.8), ("poisson", 0.2)])),
+            entries,
+            sensitivity: Vec::new(),
+            deviations,
+        };
+        let lab = LabObservables {
+            value: obs(&[("ci_ratio", 0.8), ("poisson", 0.2)]),
+            sd: sd.clone(),
+            specimens: Observables::new(),
+        };
+        let t = Thresholds {
+            z_significant: 3.0,
+            false_alarm: alpha,
+        };
+        diagnose(&lab, &[], &library, &t)
     }
 
     fn obs(pairs: &[(&str, f64)]) -> Observables {
