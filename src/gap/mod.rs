@@ -1435,12 +1435,7 @@ mod tests {
                 "α = {alpha}: {} against {exact}",
                 d.improvement_limit
             );
-            let penalty = d
-                .ranking
-                .iter()
-                .find(|c| c.effect.is_some())
-                .unwrap()
-                .penalty;
+            let penalty = line_penalty(&d);
             assert!((penalty - 1.0).abs() < 0.25, "penalty {penalty}");
             assert_eq!(d.verdict, Verdict::NoSignificantGap);
         }
@@ -1465,12 +1460,7 @@ mod tests {
                 })
                 .collect();
             let d = one_way_line_at_the_base(deviations, 0.05);
-            let penalty = d
-                .ranking
-                .iter()
-                .find(|c| c.effect.is_some())
-                .unwrap()
-                .penalty;
+            let penalty = line_penalty(&d);
             (d.improvement_limit, penalty)
         };
         let (limit, penalty) = limit_and_penalty(1.0);
@@ -1519,6 +1509,15 @@ mod tests {
             false_alarm: alpha,
         };
         diagnose(&lab, &[], &library, &t)
+    }
+
+    /// The penalty of the diagnosis's one effect line.
+    fn line_penalty(d: &Diagnosis) -> f64 {
+        d.ranking
+            .iter()
+            .find(|c| c.effect.is_some())
+            .unwrap()
+            .penalty
     }
 
     fn obs(pairs: &[(&str, f64)]) -> Observables {
