@@ -521,16 +521,26 @@ pub struct SelftestReport {
     pub detectability: Vec<(String, f64, f64)>,
 }
 
+/// What a self-test knew besides its cases' verdicts: how its library and records were made,
+/// what tuning found, and how visible each library strength is; `SelftestReport::new` adds the
+/// scores.
+#[derive(Debug, Clone)]
+pub struct SelftestSetup {
+    pub particles: usize,
+    pub seeds: super::study::LibrarySeeds,
+    pub specimens: usize,
+    pub library_packings: (u64, u64),
+    pub case_packings: (u64, u64),
+    pub library_runs: usize,
+    pub wall_s: f64,
+    pub thresholds: Thresholds,
+    pub tuning_accuracy: f64,
+    pub tuning_grid: Vec<(f64, f64, f64)>,
+    pub detectability: Vec<(String, f64, f64)>,
+}
+
 impl SelftestReport {
-    pub fn new(
-        cases: Vec<CaseResult>,
-        thresholds: Thresholds,
-        tuning_accuracy: f64,
-        particles: usize,
-        seeds: super::study::LibrarySeeds,
-        library_runs: usize,
-        wall_s: f64,
-    ) -> Self {
+    pub fn new(cases: Vec<CaseResult>, setup: SelftestSetup) -> Self {
         let scoring: Vec<&CaseResult> = cases.iter().filter(|c| !c.tuning).collect();
         let frac = |sel: &dyn Fn(&CaseResult) -> bool, ok: &dyn Fn(&CaseResult) -> bool| {
             let s: Vec<&&CaseResult> = scoring.iter().filter(|c| sel(c)).collect();
@@ -588,11 +598,15 @@ impl SelftestReport {
             })
             .collect();
         Self {
-            particles,
-            seeds: seeds.seeds(),
-            base_seeds: seeds.base(),
-            thresholds,
-            tuning_accuracy,
+            particles: setup.particles,
+            seeds: setup.seeds.seeds(),
+            base_seeds: setup.seeds.base(),
+            specimens: setup.specimens,
+            library_packings: setup.library_packings,
+            case_packings: setup.case_packings,
+            thresholds: setup.thresholds,
+            tuning_accuracy: setup.tuning_accuracy,
+            tuning_grid: setup.tuning_grid,
             scoring_cases: scoring.len(),
             top1_accuracy: frac(&|_| true, &|c| c.correct),
             effect_accuracy: frac(&is_effect, &|c| c.correct),
@@ -602,15 +616,11 @@ impl SelftestReport {
             shrink_before: mean(&|c| c.chi2_before),
             shrink_after: mean(&|c| c.chi2_after),
             confusion,
-            library_runs,
-            wall_s,
+            library_runs: setup.library_runs,
+            wall_s: setup.wall_s,
             detectable_cases: scoring.iter().filter(|c| detectable(c)).count(),
             detectable_accuracy: frac(&detectable, &|c| c.correct),
-            detectability: Vec::new(),
-            tuning_grid: Vec::new(),
-            specimens: 0,
-            library_packings: (0, 0),
-            case_packings: (0, 0),
+            detectability: setup.detectability,
             cases,
         }
     }

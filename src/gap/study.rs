@@ -1254,39 +1254,39 @@ pub fn run_selftest(
         crate::output::write_json(&path, &d)?;
         results.push(result);
     }
-    let mut report = super::report::SelftestReport::new(
-        results,
-        thresholds,
-        tuning_accuracy,
-        runs[0].particles,
-        options.library_seeds(),
-        jobs.len(),
-        t0.elapsed().as_secs_f64(),
-    );
-    report.tuning_grid = tuning_grid;
-    report.specimens = plan.specimens;
-    report.library_packings = (
-        seed_of(&base, 0),
-        seed_of(&base, options.library_seeds().base() - 1),
-    );
-    report.case_packings = (
-        case_seed(&base, 0),
-        case_seed(&base, specs.len() - 1).wrapping_add(plan.specimens as u64 - 1),
-    );
     // How visible each library strength is to a record like the cases' (the first one's
     // uncertainties: every case record has the same observables and default sds).
-    if let Some(first) = cases.first() {
+    let detectability = cases.first().map_or_else(Vec::new, |first| {
         let lab = first.5.observables();
-        report.detectability = Effect::ALL
+        Effect::ALL
             .iter()
             .flat_map(|e| e.grid().map(|g| (*e, g)))
             .map(|(e, g)| {
                 let shift = library.expected_shift(&lab, &first.5.record.calibrate_on, e, g);
                 (e.name().to_string(), g, shift)
             })
-            .collect();
-    }
-    Ok(report)
+            .collect()
+    });
+    let setup = super::report::SelftestSetup {
+        particles: runs[0].particles,
+        seeds: options.library_seeds(),
+        specimens: plan.specimens,
+        library_packings: (
+            seed_of(&base, 0),
+            seed_of(&base, options.library_seeds().base() - 1),
+        ),
+        case_packings: (
+            case_seed(&base, 0),
+            case_seed(&base, specs.len() - 1).wrapping_add(plan.specimens as u64 - 1),
+        ),
+        library_runs: jobs.len(),
+        wall_s: t0.elapsed().as_secs_f64(),
+        thresholds,
+        tuning_accuracy,
+        tuning_grid,
+        detectability,
+    };
+    Ok(super::report::SelftestReport::new(results, setup))
 }
 
 #[cfg(test)]
