@@ -102,6 +102,15 @@ fn mean_x(model: &Model, gauge: &[u32]) -> f64 {
     sum / gauge.len().max(1) as f64
 }
 
+/// How far the two platens' stresses may differ, as a fraction of their mean, on a row that
+/// counts toward the peak of the stop rule. A row where they differ more is the specimen moving,
+/// not being strained: a Brazilian disc that first meets a platen on one grain, which gives way
+/// before the disc seats, shows a "peak" of ~0.1 % of its strength with the top platen carrying
+/// 40 times the bottom's load; the test goes on through it. A material peak is quasi-static
+/// (within `loading.platen_balance_tolerance`, a few per cent), so this only tells the two
+/// apart and changes no test that stops at one.
+pub const PEAK_BALANCE: f64 = 0.5;
+
 /// A uniaxial compression test in progress: the specimen, what has been recorded so far and the
 /// little state the stop rule needs. It is plain data, so a checkpoint of a test is this value and
 /// a resumed test goes on exactly as an uninterrupted one.
@@ -178,7 +187,7 @@ impl UcsTest {
         }
     }
 
-    /// The largest stress so far, Pa.
+    /// The largest stress so far at which the platens agreed (`PEAK_BALANCE`), Pa.
     pub fn peak_stress(&self) -> f64 {
         self.peak
     }
@@ -243,7 +252,9 @@ impl UcsTest {
                 strain_energy: model.strain_energy(),
             };
             self.curve.push(row);
-            self.peak = self.peak.max(stress);
+            if stress > 0.0 && (s_top - s_bottom).abs() <= PEAK_BALANCE * stress {
+                self.peak = self.peak.max(stress);
+            }
             if self.peak > 0.0 && stress < loading.stop_fraction * self.peak {
                 self.stop = Some(StopReason::PostPeak);
             }

@@ -516,7 +516,7 @@ pub struct Loading {
     /// Steps over which the platen speed ramps linearly from 0. Default 2000.
     pub ramp_steps: u64,
     /// The test stops once the post-peak stress falls below this fraction of the peak, in (0, 1).
-    /// Default 0.7.
+    /// Default 0.7; a Brazilian test wants `BRAZILIAN_STOP_FRACTION`.
     pub stop_fraction: f64,
     /// Safety stop at this axial strain. Default 0.05.
     pub max_axial_strain: f64,
@@ -528,7 +528,21 @@ pub struct Loading {
     /// Largest allowed kinetic / strain energy before the peak (quasi-static check).
     /// Default 0.01.
     pub energy_ratio_tolerance: f64,
+    /// Brazilian only: friction between the disc and the loading platens (the jaws), in place
+    /// of `material.platen_friction`. A disc between frictionless flat platens is held
+    /// sideways by nothing: where its two contact grains are not on one vertical it turns
+    /// and slides out, and the "peak" is that slip, not the tensile split (1 disc in 12 at
+    /// ~1000 particles, at a quarter to two thirds of its strength). ISRM's curved jaws hold
+    /// it by their shape; flat steel on rock has μ ≈ 0.2–0.5. Default 0.5.
+    pub jaw_friction: f64,
 }
+
+/// The stop fraction for a Brazilian disc. The grain under a jaw carries the whole load, and
+/// when one of its bonds breaks the load can drop by a quarter or a third while the disc
+/// re-seats; at 0.7 such a drop ended one test in ~15 at ~1000 particles before the split (one
+/// disc read 23 MPa there and split at 30 MPa when the test went on). The split itself takes
+/// the load to a small fraction of its peak.
+pub const BRAZILIAN_STOP_FRACTION: f64 = 0.4;
 
 impl Default for Loading {
     fn default() -> Self {
@@ -542,6 +556,7 @@ impl Default for Loading {
             record_every_steps: 50,
             platen_balance_tolerance: 0.05,
             energy_ratio_tolerance: 0.01,
+            jaw_friction: 0.5,
         }
     }
 }
@@ -674,6 +689,7 @@ impl Scene {
             );
         }
         positive("loading.max_axial_strain", l.max_axial_strain)?;
+        non_negative("loading.jaw_friction", l.jaw_friction)?;
         if l.record_every_steps == 0 {
             return bad(
                 "loading.record_every_steps",

@@ -328,16 +328,23 @@ pub fn build(scene: &Scene, progress: &mut dyn FnMut(GenesisStage)) -> (Specimen
     } else {
         model.remove_walls(&[WallRole::Left, WallRole::Right]);
     }
+    let platen_friction = match scene.loading.test {
+        TestKind::Brazilian => scene.loading.jaw_friction,
+        TestKind::Ucs | TestKind::Biaxial => mat.platen_friction,
+    };
     for wall in &mut model.walls {
         wall.vel = DVec2::ZERO;
         wall.law.friction = match wall.role {
-            WallRole::BottomPlaten | WallRole::TopPlaten => mat.platen_friction,
+            WallRole::BottomPlaten | WallRole::TopPlaten => platen_friction,
             WallRole::Left | WallRole::Right => 0.0,
         };
     }
     solver.invalidate();
     for _ in 0..SETTLE_STEPS {
         solver.step(&mut model);
+    }
+    if seat_platens(&mut model) {
+        solver.invalidate();
     }
 
     let genesis_steps = model.step;
@@ -546,6 +553,33 @@ fn settle(model: &mut Model, solver: &mut Solver, ratio: f64, max_steps: u64) {
 }
 
 /// The corners of the genesis box (the four walls), m.
+/// Brings each platen that stands clear of the specimen down (or up) to touch its nearest
+/// particle, as a lab test's seating load does; true if one moved. A square specimen leaves
+/// genesis pressed between its platens and never needs it. A Brazilian disc can: the grain that
+/// touched a platen may go out as a floater, or the disc spring back off it while settling, and
+/// a test begun with a gap reads as its peak the force that accelerates a free disc — 4 discs in
+/// 566 at ~1000 particles gave a tensile strength under 0.1 % of the others'.
+fn seat_platens(model: &mut Model) -> bool {
+    let mut moved = false;
+    for k in 0..model.walls.len() {
+        let wall = &model.walls[k];
+        if !matches!(wall.role, WallRole::BottomPlaten | WallRole::TopPlaten) {
+            continue;
+        }
+        let p = &model.particles;
+        let gap = (0..p.len())
+            .map(|i| wall.distance(p.body[i].pos) - p.radius[i])
+            .fold(f64::INFINITY, f64::min);
+        // A picometre is "touching": overlaps under the smallest loads here are ~10 nm.
+        if gap > 1e-12 && gap.is_finite() {
+            let n = wall.normal;
+            model.walls[k].point += gap * n;
+            moved = true;
+        }
+    }
+    moved
+}
+
 fn box_corners(model: &Model) -> (DVec2, DVec2) {
     let c = |r| model.wall(r).map(|w: &Wall| w.coordinate()).unwrap_or(0.0);
     (
@@ -578,4 +612,30 @@ fn cell_order(model: &Model, kept: &[usize], cell: f64) -> Vec<usize> {
     let mut order = kept.to_vec();
     order.sort_by_key(|&i| key(i));
     order
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Two disks between platens: one platen pressed into the lower disk stays where it is, the
+    /// other, 1 mm clear of the upper disk, comes down to touch it (to rounding).
+    #[test]
+    fn a_platen_clear_of_the_specimen_is_seated_and_a_pressed_one_is_left() {
+        let law = LinearLaw::between_equal_particles(1e9, 1e9, 0.0);
+        let mut p = Particles::new(1.0, 2650.0);
+        p.push(DVec2::new(0.0, 0.01 - 1e-5), 0.01);
+        p.push(DVec2::new(0.0, 0.03), 0.01);
+        let mut model = Model::new(p, law, 0.0);
+        model
+            .walls
+            .push(Wall::new(WallRole::BottomPlaten, DVec2::ZERO, law));
+        model
+            .walls
+            .push(Wall::new(WallRole::TopPlaten, DVec2::new(0.0, 0.041), law));
+        assert!(seat_platens(&mut model));
+        assert_eq!(model.walls[0].point.y, 0.0);
+        assert!((model.walls[1].point.y - 0.04).abs() < 1e-15);
+        assert!(!seat_platens(&mut model), "a seated specimen is left alone");
+    }
 }

@@ -126,7 +126,7 @@ pub fn with_particles(scene: &Scene, particles: usize) -> Scene {
 }
 
 /// Runs the programme on `scene`: the UCS test, then the Brazilian disc (diameter = the
-/// specimen's width, half the platen speed) and the confined test at σ3 = ratio × this run's
+/// specimen's width, half the platen speed, `BRAZILIAN_STOP_FRACTION`) and the confined test at σ3 = ratio × this run's
 /// UCS, each on its own specimen of the same seed and material.
 pub fn run_programme(scene: &Scene, p: &Programme) -> Result<ProgrammeRun> {
     let t0 = std::time::Instant::now();
@@ -175,6 +175,7 @@ pub fn run_programme(scene: &Scene, p: &Programme) -> Result<ProgrammeRun> {
         b.loading.test = TestKind::Brazilian;
         b.specimen.height_m = b.specimen.width_m;
         b.loading.platen_velocity_m_s *= 0.5;
+        b.loading.stop_fraction = crate::scene::BRAZILIAN_STOP_FRACTION;
         let out = job::run(&b, &mut job::Silent)?;
         let st = crate::output::brazilian_tensile_strength(out.results.ucs);
         o.insert("tensile_ratio".into(), st / ucs);
