@@ -6,8 +6,9 @@
 //! UCS: the bottom platen is fixed, the top platen moves down at the scene's speed after a linear
 //! start-up ramp. Every step the bond breaks become cracks in the log, each stamped with the axial
 //! stress of that moment; every `record_every_steps` a row of the stress–strain curve is taken.
-//! The test stops once the stress has fallen below `stop_fraction` of its peak, at the safety
-//! strain, or when the observer asks it to.
+//! The test stops once the stress has fallen below `stop_fraction` of its peak (over the rows
+//! where the two platens agree, `PEAK_BALANCE`), at the safety strain, or when the observer asks
+//! it to.
 //!
 //! Axial stress is the mean of the two platen forces over the specimen's width × thickness; axial
 //! strain comes from the platen separation; lateral strain from the mean x of two particle gauges

@@ -17,8 +17,9 @@
 //!    smooth-joint contacts.
 //! 5. Contact bonds are installed on every touching pair, strengths drawn per bond (joint
 //!    contacts are bonded with the joint strengths, if any); the material's stiffness, grain and
-//!    platen friction take their values; the side walls are removed and the specimen is settled
-//!    between the fixed platens.
+//!    platen friction take their values (a Brazilian disc's platens, the jaws, take
+//!    `loading.jaw_friction`); the side walls are removed and the specimen is settled between
+//!    the fixed platens, and a platen left clear of it is brought to touch it (seating).
 
 use crate::bonds::{bond_section, ContactBond, StrengthDistribution};
 use crate::contacts::{series, LinearLaw};

@@ -126,8 +126,8 @@ pub fn with_particles(scene: &Scene, particles: usize) -> Scene {
 }
 
 /// Runs the programme on `scene`: the UCS test, then the Brazilian disc (diameter = the
-/// specimen's width, half the platen speed, `BRAZILIAN_STOP_FRACTION`) and the confined test at σ3 = ratio × this run's
-/// UCS, each on its own specimen of the same seed and material.
+/// specimen's width, half the platen speed, `BRAZILIAN_STOP_FRACTION`) and the confined test at
+/// σ3 = ratio × this run's UCS, each on its own specimen of the same seed and material.
 pub fn run_programme(scene: &Scene, p: &Programme) -> Result<ProgrammeRun> {
     let t0 = std::time::Instant::now();
     let mut ucs_scene = scene.clone();
