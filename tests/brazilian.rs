@@ -88,14 +88,12 @@ fn the_disc_splits_along_its_loaded_diameter() {
 }
 
 /// The self-test's disc (~380 grains of the built-in Heishan scene at ~1100 particles in the
-/// square) at `seed`, with the jaws' friction `mu`, run to its stop with the default 0.7.
+/// square, `gap::study::brazilian_disc`) at `seed`, with the jaws' friction `mu`.
 fn programme_disc(seed: u64, mu: f64) -> rockdem::job::JobOutcome {
     let base = Scene::from_ron_str("Scene(version: 1)", "built-in").unwrap();
     let mut s = rockdem::gap::study::with_particles(&base, 1100);
     s.seed = seed;
-    s.loading.test = rockdem::scene::TestKind::Brazilian;
-    s.specimen.height_m = s.specimen.width_m;
-    s.loading.platen_velocity_m_s *= 0.5;
+    let mut s = rockdem::gap::study::brazilian_disc(&s);
     s.loading.jaw_friction = mu;
     rockdem::job::run(&s, &mut rockdem::job::Silent).unwrap()
 }
@@ -103,12 +101,14 @@ fn programme_disc(seed: u64, mu: f64) -> rockdem::job::JobOutcome {
 /// Seed 102002's disc meets the bottom platen on one grain, which gives way under the first
 /// 0.05 MPa while the top platen pushes the free disc down (top load ~40 × the bottom's). That
 /// row is not a peak (`loading::PEAK_BALANCE`): the test goes on until the disc seats and
-/// loads in balance. Before, it stopped there and read a tensile strength of 0.04 MPa. 5 MPa:
-/// a hundred times the false peak, a fifth of what these discs split at (20–30 MPa).
+/// loads in balance (26.8 MPa of platen stress). Before, it stopped there and read a tensile
+/// strength of 0.04 MPa. 5 MPa: a hundred times the false peak, a fifth of what these discs
+/// split at (25–45 MPa of platen stress).
 #[test]
 fn a_disc_caught_on_one_grain_is_loaded_on_to_its_split() {
     let out = programme_disc(102002, 0.0);
     let peak = out.results.ucs;
+    eprintln!("peak platen stress {:.2} MPa", peak / 1e6);
     assert!(peak > 5e6, "peak platen stress {peak:e} Pa");
     let row = out
         .record
@@ -123,12 +123,19 @@ fn a_disc_caught_on_one_grain_is_loaded_on_to_its_split() {
 }
 
 /// Seed 104054's disc between frictionless platens turns and slips sideways at 9.8 MPa with one
-/// bond broken; held by the jaws' default friction (0.5) it splits at 36.7 MPa with tens of
+/// bond broken; held by the jaws' default friction (0.5) it splits at 36.7 MPa with 39
 /// cracks, as its neighbours do. Half: the slip reads a quarter of the split.
 #[test]
 fn jaw_friction_keeps_a_disc_from_slipping_out() {
     let free = programme_disc(104054, 0.0);
     let held = programme_disc(104054, rockdem::scene::Loading::default().jaw_friction);
+    eprintln!(
+        "frictionless {:.1} MPa, {} cracks; held {:.1} MPa, {} cracks",
+        free.results.ucs / 1e6,
+        free.record.cracks.len(),
+        held.results.ucs / 1e6,
+        held.record.cracks.len()
+    );
     assert!(
         free.results.ucs < 0.5 * held.results.ucs,
         "frictionless {:e} Pa, held {:e} Pa",

@@ -125,9 +125,20 @@ pub fn with_particles(scene: &Scene, particles: usize) -> Scene {
     s
 }
 
-/// Runs the programme on `scene`: the UCS test, then the Brazilian disc (diameter = the
-/// specimen's width, half the platen speed, `BRAZILIAN_STOP_FRACTION`) and the confined test at
-/// σ3 = ratio × this run's UCS, each on its own specimen of the same seed and material.
+/// The programme's Brazilian test of `scene`: a disc of the specimen's width, half the platen
+/// speed, `BRAZILIAN_STOP_FRACTION`; the same seed and material.
+pub fn brazilian_disc(scene: &Scene) -> Scene {
+    let mut b = scene.clone();
+    b.loading.test = TestKind::Brazilian;
+    b.specimen.height_m = b.specimen.width_m;
+    b.loading.platen_velocity_m_s *= 0.5;
+    b.loading.stop_fraction = crate::scene::BRAZILIAN_STOP_FRACTION;
+    b
+}
+
+/// Runs the programme on `scene`: the UCS test, then the Brazilian disc (`brazilian_disc`) and
+/// the confined test at σ3 = ratio × this run's UCS, each on its own specimen of the same seed
+/// and material.
 pub fn run_programme(scene: &Scene, p: &Programme) -> Result<ProgrammeRun> {
     let t0 = std::time::Instant::now();
     let mut ucs_scene = scene.clone();
@@ -171,12 +182,7 @@ pub fn run_programme(scene: &Scene, p: &Programme) -> Result<ProgrammeRun> {
         .collect();
     super::crack_observables(&cracks, &mut o);
     if p.brazilian {
-        let mut b = scene.clone();
-        b.loading.test = TestKind::Brazilian;
-        b.specimen.height_m = b.specimen.width_m;
-        b.loading.platen_velocity_m_s *= 0.5;
-        b.loading.stop_fraction = crate::scene::BRAZILIAN_STOP_FRACTION;
-        let out = job::run(&b, &mut job::Silent)?;
+        let out = job::run(&brazilian_disc(scene), &mut job::Silent)?;
         let st = crate::output::brazilian_tensile_strength(out.results.ucs);
         o.insert("tensile_ratio".into(), st / ucs);
     }
