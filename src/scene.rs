@@ -531,16 +531,16 @@ pub struct Loading {
     /// Brazilian only: friction between the disc and the loading platens (the jaws), in place
     /// of `material.platen_friction`. A disc between frictionless flat platens is held
     /// sideways by nothing: where its two contact grains are not on one vertical it turns
-    /// and slides out, and the "peak" is that slip, not the tensile split (1 disc in 12 at
-    /// ~1000 particles, at a quarter to two thirds of its strength). ISRM's curved jaws hold
+    /// and slides out, and the "peak" is that slip, not the tensile split (2 discs of 12 at
+    /// ~1000 particles, at a quarter and two thirds of their strength). ISRM's curved jaws hold
     /// it by their shape; flat steel on rock has μ ≈ 0.2–0.5. Default 0.5.
     pub jaw_friction: f64,
 }
 
 /// The stop fraction for a Brazilian disc. The grain under a jaw carries the whole load, and
 /// when one of its bonds breaks the load can drop by a quarter or a third while the disc
-/// re-seats; at 0.7 such a drop ended one test in ~15 at ~1000 particles before the split (one
-/// disc read 23 MPa there and split at 30 MPa when the test went on). The split itself takes
+/// re-seats; at 0.7 such a drop ended a test before the split (seed 102002's disc at ~1000
+/// particles read 23 MPa there and split at 30 MPa when the test went on). The split itself takes
 /// the load to a small fraction of its peak.
 pub const BRAZILIAN_STOP_FRACTION: f64 = 0.4;
 

@@ -553,13 +553,13 @@ fn settle(model: &mut Model, solver: &mut Solver, ratio: f64, max_steps: u64) {
     }
 }
 
-/// The corners of the genesis box (the four walls), m.
 /// Brings each platen that stands clear of the specimen down (or up) to touch its nearest
 /// particle, as a lab test's seating load does; true if one moved. A square specimen leaves
 /// genesis pressed between its platens and never needs it. A Brazilian disc can: the grain that
-/// touched a platen may go out as a floater, or the disc spring back off it while settling, and
-/// a test begun with a gap reads as its peak the force that accelerates a free disc — 4 discs in
-/// 566 at ~1000 particles gave a tensile strength under 0.1 % of the others'.
+/// touched a platen may go out as a floater, or the disc spring back off it while settling,
+/// and a test begun with a gap starts by catching a free disc. The false peak that disc then
+/// showed is the stop rule's to ignore (`loading::PEAK_BALANCE`); this only starts the test at
+/// contact.
 fn seat_platens(model: &mut Model) -> bool {
     let mut moved = false;
     for k in 0..model.walls.len() {
@@ -581,6 +581,7 @@ fn seat_platens(model: &mut Model) -> bool {
     moved
 }
 
+/// The corners of the genesis box (the four walls), m.
 fn box_corners(model: &Model) -> (DVec2, DVec2) {
     let c = |r| model.wall(r).map(|w: &Wall| w.coordinate()).unwrap_or(0.0);
     (
