@@ -1,35 +1,20 @@
 //! rockdem: a 2D bonded-particle discrete element model of rock, in the family of PFC2D.
 //!
-//! The physics core — particles, contacts, bonds, walls, the solver, specimen genesis, loading
-//! tests, measurement and acoustic emission — does no file I/O and knows nothing of rendering or
-//! a GUI. `output` and `plot` (files and pictures) and the CLI build on it.
-//! See ARCHITECTURE.md for the map and the flow of data.
+//! Layers, each depending only on those above it in this list (checked by `tests/layers.rs`):
+//! - `dem`: the mechanics — particles, contact laws, bonds, joints, walls, the model and solver;
+//! - `scene`: the RON schema every run is described by;
+//! - `lab_test`: the virtual laboratory — specimen genesis (with its DFN), the tests, what is
+//!   measured off them, acoustic emission, failure patterns, one job from a scene;
+//! - `io`: files and pictures — output folders, plots, laboratory records, colours;
+//! - `studies`: many runs — calibration, sweeps, the REV study, the sim-to-real gap;
+//! - `app`: the renderer, the live solver thread and the GUI.
+//!
+//! The physics core (`dem`, `scene`, `lab_test`) does no file I/O and knows nothing of
+//! rendering or a GUI. See ARCHITECTURE.md for the map and the flow of data.
 
-pub mod ae;
-pub mod bonds;
-pub mod calibrate;
-pub mod contacts;
-pub mod dfn;
-pub mod gap;
-pub mod gui;
-pub mod job;
-pub mod joints;
-pub mod lab;
-pub mod live;
-pub mod loading;
-pub mod measurement;
-pub mod model;
-pub mod particles;
-pub mod pattern;
-pub mod rev;
+pub mod app;
+pub mod dem;
+pub mod io;
+pub mod lab_test;
 pub mod scene;
-pub mod snapshot;
-pub mod solver;
-pub mod specimen;
-pub mod sweep;
-pub mod walls;
-
-pub mod output;
-pub mod palette;
-pub mod plot;
-pub mod render;
+pub mod studies;

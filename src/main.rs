@@ -3,16 +3,16 @@
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
-use rockdem::calibrate::{calibrate, Targets};
-use rockdem::job::{self, JobError, JobObserver};
-use rockdem::loading::{Control, Progress};
-use rockdem::output::{self, Staging};
-use rockdem::render::files::{render_runs, write_picture, LabelledRun, Sheet, FAILURE_FILE};
-use rockdem::render::frames::FrameWriter;
-use rockdem::render::{ColorMap, Layers, Offscreen, Style};
+use rockdem::app::render::files::{render_runs, write_picture, LabelledRun, Sheet, FAILURE_FILE};
+use rockdem::app::render::frames::FrameWriter;
+use rockdem::app::render::{ColorMap, Layers, Offscreen, Style};
+use rockdem::io::output::{self, Staging};
+use rockdem::lab_test::job::{self, JobError, JobObserver};
+use rockdem::lab_test::loading::{Control, Progress};
+use rockdem::lab_test::snapshot::Field;
+use rockdem::lab_test::specimen::GenesisStage;
 use rockdem::scene::{Scene, SceneError, MPA};
-use rockdem::snapshot::Field;
-use rockdem::specimen::GenesisStage;
+use rockdem::studies::calibrate::{calibrate, Targets};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -268,7 +268,7 @@ enum GapAction {
         /// as 1/√specimens, so this says how much lab data a diagnosis needs. Case k's first
         /// specimens are the same runs at any count: a larger count reuses the smaller's.
         #[arg(long, value_parser = clap::value_parser!(u64)
-            .range(2..=rockdem::gap::study::MAX_SPECIMENS as u64))]
+            .range(2..=rockdem::studies::gap::study::MAX_SPECIMENS as u64))]
         specimens: Option<u64>,
         #[command(flatten)]
         options: GapArgs,
@@ -297,8 +297,8 @@ struct GapArgs {
 }
 
 impl GapArgs {
-    fn options(&self, quick: bool) -> Result<rockdem::gap::study::GapOptions, InputError> {
-        let mut o = rockdem::gap::study::GapOptions::default();
+    fn options(&self, quick: bool) -> Result<rockdem::studies::gap::study::GapOptions, InputError> {
+        let mut o = rockdem::studies::gap::study::GapOptions::default();
         if quick {
             o.seeds = 2;
             o.base_seeds = 2;
@@ -332,7 +332,7 @@ struct RenderArgs {
     #[arg(long, default_value = "particles,cracks,joints,walls", value_parser = parse_layers)]
     layers: Layers,
     /// Colour particles by a field: none, displacement, mean-stress, broken-bonds.
-    #[arg(long, default_value = "none", value_parser = rockdem::render::parse_field)]
+    #[arg(long, default_value = "none", value_parser = rockdem::app::render::parse_field)]
     color_by: Field,
     /// Colour map: viridis, magma, turbo, coolwarm, yellow-red, greys (default: coolwarm for
     /// mean stress, yellow-red for broken bonds, viridis otherwise).
@@ -540,7 +540,7 @@ fn main() {
             // The same errors as `run` for a bad scene, before a window opens.
             match scene.as_deref().map(load_scene).transpose() {
                 Err(e) => Err(e),
-                Ok(_) => rockdem::gui::run(rockdem::gui::GuiOptions {
+                Ok(_) => rockdem::app::gui::run(rockdem::app::gui::GuiOptions {
                     scene: scene.clone(),
                     play: *play || screenshot.is_some(),
                     screenshot: screenshot.clone(),
@@ -569,9 +569,9 @@ fn main() {
                 options,
             }) => {
                 let mut plan = if *quick {
-                    rockdem::gap::study::SelftestPlan::quick()
+                    rockdem::studies::gap::study::SelftestPlan::quick()
                 } else {
-                    rockdem::gap::study::SelftestPlan::full()
+                    rockdem::studies::gap::study::SelftestPlan::full()
                 };
                 plan.tuning = tuning.map_or(plan.tuning, |n| n as usize);
                 plan.scoring = scoring.map_or(plan.scoring, |n| n as usize);
@@ -696,7 +696,7 @@ impl JobObserver for Bar {
     fn snapshot_interval(&self) -> Option<u64> {
         self.frames.as_ref().map(|(_, n)| *n)
     }
-    fn snapshot(&mut self, snapshot: rockdem::snapshot::Snapshot) {
+    fn snapshot(&mut self, snapshot: rockdem::lab_test::snapshot::Snapshot) {
         if let Some((writer, _)) = &mut self.frames {
             // A stopped render thread reports its error when the run ends.
             writer.send(snapshot);
@@ -1035,7 +1035,7 @@ fn cmd_calibrate(
         last = Some(out);
         Ok(v)
     };
-    let mut log = |it: &rockdem::calibrate::Iteration| {
+    let mut log = |it: &rockdem::studies::calibrate::Iteration| {
         eprintln!(
             "iteration {}: stiffness ×{:.4}, strength ×{:.4} → UCS {:.2} MPa ({:+.2} %), E {:.3} GPa ({:+.2} %)",
             it.iteration,
@@ -1201,7 +1201,7 @@ fn cmd_sweep(path: &Path, dir: &Path, style: Option<&Style>, quiet: bool) -> Res
     let Some(sweep) = base.sweep.clone() else {
         return Err(InputError::NoSweep(file).into());
     };
-    let scenarios = rockdem::sweep::scenarios(&base, &file).map_err(InputError::from)?;
+    let scenarios = rockdem::studies::sweep::scenarios(&base, &file).map_err(InputError::from)?;
     let t0 = Instant::now();
     let jobs: Vec<(String, &Scene)> = scenarios
         .iter()
@@ -1263,7 +1263,7 @@ fn cmd_sweep(path: &Path, dir: &Path, style: Option<&Style>, quiet: bool) -> Res
 }
 
 fn cmd_rev(path: &Path, dir: &Path, style: Option<&Style>, quiet: bool) -> Result<()> {
-    use rockdem::rev::{
+    use rockdem::studies::rev::{
         directional_ucs, mean_pairwise_similarity, pattern_rev, property_revs,
         resolution_scenarios, scenarios, RevRow, RevScenario,
     };
@@ -1382,7 +1382,7 @@ fn cmd_rev(path: &Path, dir: &Path, style: Option<&Style>, quiet: bool) -> Resul
                     .map(|r| get(r))
                     .filter(|v| v.is_finite())
                     .collect();
-                rockdem::rev::mean_sd(&v)
+                rockdem::studies::rev::mean_sd(&v)
             };
             let (e, e_sd) = stat(|r| r.young_gpa);
             let (u, u_sd) = stat(|r| r.ucs_mpa);
@@ -1405,7 +1405,7 @@ fn cmd_rev(path: &Path, dir: &Path, style: Option<&Style>, quiet: bool) -> Resul
         "hoek_brown_mass_ucs_mpa": spec.intact_ucs_mpa.map(|ci| {
             [40.0, 50.0, 60.0, 70.0, 80.0]
                 .iter()
-                .map(|&gsi| serde_json::json!({"gsi": gsi, "ucs_mpa": rockdem::rev::hoek_brown_mass_ucs(ci, gsi)}))
+                .map(|&gsi| serde_json::json!({"gsi": gsi, "ucs_mpa": rockdem::studies::rev::hoek_brown_mass_ucs(ci, gsi)}))
                 .collect::<Vec<_>>()
         }),
         "paper": {
@@ -1424,10 +1424,10 @@ fn cmd_rev(path: &Path, dir: &Path, style: Option<&Style>, quiet: bool) -> Resul
             .position(|&x| x == o)
             .unwrap_or(0)
     };
-    let panels: Vec<rockdem::plot::RevPanel> = props
+    let panels: Vec<rockdem::io::plot::RevPanel> = props
         .iter()
         .zip([("E", "GPa"), ("UCS", "MPa"), ("CIS", "MPa")])
-        .map(|(p, (name, unit))| rockdem::plot::RevPanel {
+        .map(|(p, (name, unit))| rockdem::io::plot::RevPanel {
             name,
             unit,
             samples: rows
@@ -1445,7 +1445,7 @@ fn cmd_rev(path: &Path, dir: &Path, style: Option<&Style>, quiet: bool) -> Resul
             rev_m: p.rev_m,
         })
         .collect();
-    rockdem::plot::rev_png(
+    rockdem::io::plot::rev_png(
         &dir.join("rev.png"),
         &format!(
             "{}: scale effect, {} realisation(s) per size",
@@ -1456,7 +1456,7 @@ fn cmd_rev(path: &Path, dir: &Path, style: Option<&Style>, quiet: bool) -> Resul
         &panels,
     )?;
     if !polar.is_empty() {
-        rockdem::plot::polar_png(
+        rockdem::io::plot::polar_png(
             &dir.join("rev_polar.png"),
             &format!(
                 "{}: directional UCS (MPa) by specimen rotation θ",
@@ -1466,53 +1466,54 @@ fn cmd_rev(path: &Path, dir: &Path, style: Option<&Style>, quiet: bool) -> Resul
         )?;
     }
     if let Some(res) = &spec.resolution {
-        let panels: Vec<rockdem::plot::RevPanel> = [("E", "GPa"), ("UCS", "MPa"), ("CIS", "MPa")]
-            .into_iter()
-            .map(|(name, unit)| {
-                let get = |r: &RevRow| match name {
-                    "E" => r.young_gpa,
-                    "UCS" => r.ucs_mpa,
-                    _ => r.cis_mpa,
-                };
-                rockdem::plot::RevPanel {
-                    name,
-                    unit,
-                    samples: check_rows
-                        .iter()
-                        .map(|r| {
-                            (
-                                r.particles as f64,
-                                get(r),
-                                orientation_index(r.orientation_deg),
-                            )
-                        })
-                        .collect(),
-                    mean_sd: res
-                        .particles
-                        .iter()
-                        .map(|&n| {
-                            let sel: Vec<&RevRow> = checks
-                                .iter()
-                                .zip(&check_rows)
-                                .filter(|(s, _)| s.particles == n)
-                                .map(|(_, r)| r)
-                                .collect();
-                            let v: Vec<f64> = sel
-                                .iter()
-                                .map(|r| get(r))
-                                .filter(|v| v.is_finite())
-                                .collect();
-                            let x = sel.iter().map(|r| r.particles as f64).sum::<f64>()
-                                / sel.len().max(1) as f64;
-                            let (m, sd) = rockdem::rev::mean_sd(&v);
-                            (x, m, sd)
-                        })
-                        .collect(),
-                    rev_m: None,
-                }
-            })
-            .collect();
-        rockdem::plot::rev_png(
+        let panels: Vec<rockdem::io::plot::RevPanel> =
+            [("E", "GPa"), ("UCS", "MPa"), ("CIS", "MPa")]
+                .into_iter()
+                .map(|(name, unit)| {
+                    let get = |r: &RevRow| match name {
+                        "E" => r.young_gpa,
+                        "UCS" => r.ucs_mpa,
+                        _ => r.cis_mpa,
+                    };
+                    rockdem::io::plot::RevPanel {
+                        name,
+                        unit,
+                        samples: check_rows
+                            .iter()
+                            .map(|r| {
+                                (
+                                    r.particles as f64,
+                                    get(r),
+                                    orientation_index(r.orientation_deg),
+                                )
+                            })
+                            .collect(),
+                        mean_sd: res
+                            .particles
+                            .iter()
+                            .map(|&n| {
+                                let sel: Vec<&RevRow> = checks
+                                    .iter()
+                                    .zip(&check_rows)
+                                    .filter(|(s, _)| s.particles == n)
+                                    .map(|(_, r)| r)
+                                    .collect();
+                                let v: Vec<f64> = sel
+                                    .iter()
+                                    .map(|r| get(r))
+                                    .filter(|v| v.is_finite())
+                                    .collect();
+                                let x = sel.iter().map(|r| r.particles as f64).sum::<f64>()
+                                    / sel.len().max(1) as f64;
+                                let (m, sd) = rockdem::studies::rev::mean_sd(&v);
+                                (x, m, sd)
+                            })
+                            .collect(),
+                        rev_m: None,
+                    }
+                })
+                .collect();
+        rockdem::io::plot::rev_png(
             &dir.join("resolution.png"),
             &format!("{}: resolution check at {} m", base.name, res.size_m),
             "particles per specimen",
@@ -1586,8 +1587,8 @@ fn cmd_dfn(path: &Path, dir: &Path) -> Result<()> {
     };
     let domain = glam::DVec2::new(spec.domain_m.0, spec.domain_m.1);
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(rockdem::scene::DfnSpec::seed(scene.seed));
-    let net = rockdem::dfn::generate(&spec.sets, glam::DVec2::ZERO, domain, &mut rng);
-    let stats = rockdem::dfn::statistics(&net, &spec.sets, spec.scan_lines);
+    let net = rockdem::lab_test::dfn::generate(&spec.sets, glam::DVec2::ZERO, domain, &mut rng);
+    let stats = rockdem::lab_test::dfn::statistics(&net, &spec.sets, spec.scan_lines);
     let traces = net.traces_in(net.lo, net.hi);
     let staging = Staging::new(dir)?;
     let mut w = csv::Writer::from_path(staging.path("dfn.csv"))?;
@@ -1613,8 +1614,8 @@ fn cmd_dfn(path: &Path, dir: &Path) -> Result<()> {
         w.serialize(s)?;
     }
     w.flush()?;
-    let joints: Vec<rockdem::joints::Joint> = traces.iter().map(|(j, _)| *j).collect();
-    rockdem::plot::dfn_png(
+    let joints: Vec<rockdem::dem::joints::Joint> = traces.iter().map(|(j, _)| *j).collect();
+    rockdem::io::plot::dfn_png(
         &staging.path("dfn.png"),
         &format!(
             "{}: {} traces in {} × {} m",
@@ -1628,10 +1629,10 @@ fn cmd_dfn(path: &Path, dir: &Path) -> Result<()> {
         net.hi,
         spec.sets.len(),
     )?;
-    let inside = |f: &&rockdem::dfn::Fracture| {
+    let inside = |f: &&rockdem::lab_test::dfn::Fracture| {
         f.centre.x >= 0.0 && f.centre.y >= 0.0 && f.centre.x <= domain.x && f.centre.y <= domain.y
     };
-    let per_set = |get: fn(&rockdem::dfn::Fracture) -> f64| -> Vec<Vec<f64>> {
+    let per_set = |get: fn(&rockdem::lab_test::dfn::Fracture) -> f64| -> Vec<Vec<f64>> {
         (0..spec.sets.len())
             .map(|k| {
                 net.fractures
@@ -1643,7 +1644,7 @@ fn cmd_dfn(path: &Path, dir: &Path) -> Result<()> {
             })
             .collect()
     };
-    rockdem::plot::dfn_statistics_png(
+    rockdem::io::plot::dfn_statistics_png(
         &staging.path("dfn_statistics.png"),
         &format!("{}: fracture sets", scene.name),
         &per_set(|f| f.dip_deg),
@@ -1679,9 +1680,9 @@ fn cmd_dfn(path: &Path, dir: &Path) -> Result<()> {
 
 /// A synthetic bonded packing of about `n` disks for timing the renderer: a jittered triangular
 /// lattice 1:2 tall with Heishan's radius spread, three bonds per disk, 5 % of them broken.
-fn bench_snapshot(n: usize) -> rockdem::snapshot::Snapshot {
+fn bench_snapshot(n: usize) -> rockdem::lab_test::snapshot::Snapshot {
     use rand::{Rng, SeedableRng};
-    use rockdem::snapshot::{CrackSegment, Snapshot};
+    use rockdem::lab_test::snapshot::{CrackSegment, Snapshot};
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
     let cols = ((n as f64 / 2.0 / 0.866).sqrt()).round().max(2.0) as usize;
     let rows = n.div_ceil(cols);
@@ -1733,9 +1734,9 @@ fn bench_snapshot(n: usize) -> rockdem::snapshot::Snapshot {
                         along: [-v[1] / l, v[0] / l],
                         length: d,
                         kind: if rng.random_bool(0.8) {
-                            rockdem::bonds::CrackKind::Tensile
+                            rockdem::dem::bonds::CrackKind::Tensile
                         } else {
-                            rockdem::bonds::CrackKind::Shear
+                            rockdem::dem::bonds::CrackKind::Shear
                         },
                         step: 0,
                         stress: 0.0,
@@ -1787,7 +1788,7 @@ fn cmd_bench_render(particles: usize, size: u32, frames: usize) -> Result<()> {
             colormap: ColorMap::for_field(field),
             ..Style::default()
         };
-        let camera = rockdem::render::Camera::for_snapshot(&snap, &style);
+        let camera = rockdem::app::render::Camera::for_snapshot(&snap, &style);
         r.picture(&snap, &style, &camera)?; // warm-up: pipelines, target, buffers
         let creations = r.scene.buffer_creations;
         let mut sum = [0.0f64; 5];
@@ -1797,7 +1798,7 @@ fn cmd_bench_render(particles: usize, size: u32, frames: usize) -> Result<()> {
             let picture = r.picture(&snap, &style, &camera)?;
             let total = t.elapsed().as_secs_f64() * 1e3;
             let t = Instant::now();
-            rockdem::render::frames::write_png(&tmp, &picture)?;
+            rockdem::app::render::frames::write_png(&tmp, &picture)?;
             let png = t.elapsed().as_secs_f64() * 1e3;
             let ft = r.times;
             for (s, v) in
@@ -1824,7 +1825,7 @@ fn cmd_bench_render(particles: usize, size: u32, frames: usize) -> Result<()> {
 }
 
 fn cmd_bench_live(particles: usize, seconds: f64) -> Result<()> {
-    use rockdem::live::{Command, Event, LiveRun};
+    use rockdem::app::live::{Command, Event, LiveRun};
     let scene = bench_scene(particles, None)?;
     let run = LiveRun::start(scene);
     loop {
@@ -1890,14 +1891,14 @@ fn cmd_bench(particles: usize, steps: u64, joint_spacing: Option<f64>) -> Result
         scene.specimen.width_m * 1e3,
         scene.specimen.height_m * 1e3
     );
-    let (mut specimen, _) = rockdem::specimen::build(&scene, &mut |_| {});
+    let (mut specimen, _) = rockdem::lab_test::specimen::build(&scene, &mut |_| {});
     let model = &mut specimen.model;
-    let mut solver = rockdem::specimen::solver_for(&scene);
+    let mut solver = rockdem::lab_test::specimen::solver_for(&scene);
     solver.invalidate();
     let top = model
         .walls
         .iter()
-        .position(|w| w.role == rockdem::walls::WallRole::TopPlaten)
+        .position(|w| w.role == rockdem::dem::walls::WallRole::TopPlaten)
         .expect("top platen");
     model.walls[top].vel = glam::DVec2::new(0.0, -scene.loading.platen_velocity_m_s);
     for _ in 0..500 {
@@ -1968,10 +1969,10 @@ fn cmd_gap(
     lab: &Path,
     scene: &Path,
     dir: &Path,
-    options: &rockdem::gap::study::GapOptions,
+    options: &rockdem::studies::gap::study::GapOptions,
     quiet: bool,
 ) -> Result<()> {
-    use rockdem::gap::study::{run_gap, LabData};
+    use rockdem::studies::gap::study::{run_gap, LabData};
     let data = LabData::read(lab).map_err(|e| InputError::Lab(format!("{e:#}")))?;
     let base = load_scene(scene)?;
     // Calibration (≤ 5 iterations), the library (its configurations and 2 knob runs) and the
@@ -1985,7 +1986,7 @@ fn cmd_gap(
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let report = run_gap(&data, lab, &base, dir, options, &progress)?;
     bar.finish_and_clear();
-    rockdem::gap::report::write_gap(dir, &report)?;
+    rockdem::studies::gap::report::write_gap(dir, &report)?;
     println!(
         "verdict: {} (confidence {:.2}); held-out χ² {:.1}{}\nreport {}",
         report.diagnosis.verdict.label(),
@@ -2004,8 +2005,8 @@ fn cmd_gap_selftest(
     scene: Option<&Path>,
     seed: Option<u64>,
     dir: &Path,
-    options: &rockdem::gap::study::GapOptions,
-    plan: rockdem::gap::study::SelftestPlan,
+    options: &rockdem::studies::gap::study::GapOptions,
+    plan: rockdem::studies::gap::study::SelftestPlan,
     quiet: bool,
 ) -> Result<()> {
     let mut base = match scene {
@@ -2023,9 +2024,9 @@ fn cmd_gap_selftest(
         bar.set_message(name.to_string());
     };
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    let report = rockdem::gap::study::run_selftest(&base, dir, options, plan, &progress)?;
+    let report = rockdem::studies::gap::study::run_selftest(&base, dir, options, plan, &progress)?;
     bar.finish_and_clear();
-    rockdem::gap::report::write_selftest(dir, &report)?;
+    rockdem::studies::gap::report::write_selftest(dir, &report)?;
     println!(
         "top-1 accuracy {:.0} % over {} scoring cases; no-effect correct {:.0} %, false positives {:.0} %, foreign → unexplained {:.0} %; held-out χ² {:.1} → {:.1}\nreport {}",
         100.0 * report.top1_accuracy,

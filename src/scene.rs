@@ -166,7 +166,7 @@ pub struct RevSpec {
     /// Specimens run at the same time. Default 1 (each run uses every core).
     pub parallel: usize,
     /// The REV criteria.
-    pub criteria: crate::rev::RevCriteria,
+    pub criteria: crate::studies::rev::RevCriteria,
     /// A resolution check run beside the study: one size tested at several particle counts
     /// (same networks, orientations and realisations), to see how E, UCS and CIS move with the
     /// grain size. Default None.
@@ -197,7 +197,7 @@ impl Default for RevSpec {
             particles: 2000,
             platen_velocity_m_s: 0.1,
             parallel: 1,
-            criteria: crate::rev::RevCriteria::default(),
+            criteria: crate::studies::rev::RevCriteria::default(),
             resolution: None,
             intact_ucs_mpa: None,
         }
@@ -210,7 +210,7 @@ impl Default for RevSpec {
 #[serde(deny_unknown_fields)]
 pub struct DfnSpec {
     /// The fracture sets.
-    pub sets: Vec<crate::dfn::FractureSet>,
+    pub sets: Vec<crate::lab_test::dfn::FractureSet>,
     /// Width and height of the domain the network is generated for, m (the largest specimen to
     /// be cut from it).
     pub domain_m: (f64, f64),
@@ -924,8 +924,8 @@ impl Scene {
                 }
                 let needs_positive = matches!(
                     dist.kind,
-                    crate::dfn::DistributionKind::LogNormal
-                        | crate::dfn::DistributionKind::NegativeExponential
+                    crate::lab_test::dfn::DistributionKind::LogNormal
+                        | crate::lab_test::dfn::DistributionKind::NegativeExponential
                 );
                 if needs_positive && dist.mean <= 0.0 {
                     return bad(

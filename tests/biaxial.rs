@@ -1,6 +1,6 @@
 //! Biaxial compression: the servo holds the confinement, and confinement strengthens the rock.
 
-use rockdem::job::{self, Silent};
+use rockdem::lab_test::job::{self, Silent};
 use rockdem::scene::Scene;
 
 fn biaxial(confining_mpa: f64) -> Scene {

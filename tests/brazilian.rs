@@ -6,11 +6,11 @@
 //! stresses near the platens but not at the centre.
 
 use glam::DVec2;
-use rockdem::loading::{run_ucs, Control};
-use rockdem::measurement::average_stress;
-use rockdem::output::brazilian_tensile_strength;
+use rockdem::io::output::brazilian_tensile_strength;
+use rockdem::lab_test::loading::{run_ucs, Control};
+use rockdem::lab_test::measurement::average_stress;
+use rockdem::lab_test::specimen::build;
 use rockdem::scene::Scene;
-use rockdem::specimen::build;
 
 fn disc() -> Scene {
     Scene::from_ron_str(
@@ -69,7 +69,7 @@ fn the_disc_centre_carries_the_closed_form_stresses() {
 #[test]
 fn the_disc_splits_along_its_loaded_diameter() {
     let scene = disc();
-    let out = rockdem::job::run(&scene, &mut rockdem::job::Silent).unwrap();
+    let out = rockdem::lab_test::job::run(&scene, &mut rockdem::lab_test::job::Silent).unwrap();
     let d = out.specimen.width;
     let (lo, hi) = out.specimen.model.extent();
     let axis = 0.5 * (lo.x + hi.x);
@@ -89,13 +89,13 @@ fn the_disc_splits_along_its_loaded_diameter() {
 
 /// The self-test's disc (~380 grains of the built-in Heishan scene at ~1100 particles in the
 /// square, `gap::study::brazilian_disc`) at `seed`, with the jaws' friction `mu`.
-fn programme_disc(seed: u64, mu: f64) -> rockdem::job::JobOutcome {
+fn programme_disc(seed: u64, mu: f64) -> rockdem::lab_test::job::JobOutcome {
     let base = Scene::from_ron_str("Scene(version: 1)", "built-in").unwrap();
-    let mut s = rockdem::gap::study::with_particles(&base, 1100);
+    let mut s = rockdem::studies::gap::study::with_particles(&base, 1100);
     s.seed = seed;
-    let mut s = rockdem::gap::study::brazilian_disc(&s);
+    let mut s = rockdem::studies::gap::study::brazilian_disc(&s);
     s.loading.jaw_friction = mu;
-    rockdem::job::run(&s, &mut rockdem::job::Silent).unwrap()
+    rockdem::lab_test::job::run(&s, &mut rockdem::lab_test::job::Silent).unwrap()
 }
 
 /// Seed 102002's disc meets the bottom platen on one grain, which gives way under the first
@@ -117,7 +117,8 @@ fn a_disc_caught_on_one_grain_is_loaded_on_to_its_split() {
         .max_by(|a, b| a.stress.total_cmp(&b.stress))
         .unwrap();
     assert!(
-        (row.stress_top - row.stress_bottom).abs() <= rockdem::loading::PEAK_BALANCE * row.stress,
+        (row.stress_top - row.stress_bottom).abs()
+            <= rockdem::lab_test::loading::PEAK_BALANCE * row.stress,
         "the peak row's platens disagree: {row:?}"
     );
 }

@@ -1,12 +1,12 @@
 //! Two-body checks of the contact laws against exact results, through the full solver.
 
 use glam::DVec2;
-use rockdem::bonds::{ContactBond, CrackKind};
-use rockdem::contacts::LinearLaw;
-use rockdem::model::Model;
-use rockdem::particles::Particles;
-use rockdem::solver::{Solver, TimeStep};
-use rockdem::walls::{Wall, WallRole};
+use rockdem::dem::bonds::{ContactBond, CrackKind};
+use rockdem::dem::contacts::LinearLaw;
+use rockdem::dem::model::Model;
+use rockdem::dem::particles::Particles;
+use rockdem::dem::solver::{Solver, TimeStep};
+use rockdem::dem::walls::{Wall, WallRole};
 
 const KN: f64 = 1.0e8;
 

@@ -2,8 +2,8 @@
 
 use glam::DVec2;
 use rand::SeedableRng;
-use rockdem::dfn::{generate, statistics};
-use rockdem::joints::joint_between;
+use rockdem::dem::joints::joint_between;
+use rockdem::lab_test::dfn::{generate, statistics};
 use rockdem::scene::Scene;
 
 fn heishan() -> Scene {
@@ -97,7 +97,7 @@ fn contacts_across_traces_become_smooth_joints_and_the_others_stay_bonded() {
     scene.specimen.width_m = 1.0;
     scene.specimen.height_m = 1.0;
     scene.specimen.r_min_m = 0.012;
-    let (s, _) = rockdem::specimen::build(&scene, &mut |_| {});
+    let (s, _) = rockdem::lab_test::specimen::build(&scene, &mut |_| {});
     let m = &s.model;
     assert!(m.joints.len() > 8, "{} traces", m.joints.len());
     assert!(!m.joint_contacts.is_empty());

@@ -1,9 +1,9 @@
 //! The effect library of `rockdem gap`: each switch does what its physics says, on a real
 //! specimen, and leaves everything else as it was.
 
-use rockdem::bonds::bond_section;
+use rockdem::dem::bonds::bond_section;
+use rockdem::lab_test::specimen::build;
 use rockdem::scene::{Clusters, Microcracks, Scene};
-use rockdem::specimen::build;
 
 fn small() -> Scene {
     let text = std::fs::read_to_string(concat!(
@@ -15,7 +15,7 @@ fn small() -> Scene {
 }
 
 /// Per bond, its normal strength as a stress (force over the bond section), Pa.
-fn normal_strengths(s: &rockdem::specimen::Specimen) -> Vec<f64> {
+fn normal_strengths(s: &rockdem::lab_test::specimen::Specimen) -> Vec<f64> {
     let p = &s.model.particles;
     s.model
         .contacts
@@ -128,7 +128,7 @@ fn rolling_resistance_sets_the_grain_law_only() {
     assert_eq!(r.model.law.rolling, 0.25);
     assert!(r.model.walls.iter().all(|w| w.law.rolling == 0.0));
     assert_eq!(b.model.particles.radius, r.model.particles.radius);
-    let bonds = |s: &rockdem::specimen::Specimen| -> Vec<_> {
+    let bonds = |s: &rockdem::lab_test::specimen::Specimen| -> Vec<_> {
         s.model
             .contacts
             .iter()

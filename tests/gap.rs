@@ -220,7 +220,7 @@ fn the_reduced_selftest_scores_blind_cases() {
     };
     let (lib, case) = (packings("library_packings"), packings("case_packings"));
     assert_eq!(lib.1, lib.0 + 1);
-    let spacing = rockdem::gap::study::MAX_SPECIMENS as u64 + 1;
+    let spacing = rockdem::studies::gap::study::MAX_SPECIMENS as u64 + 1;
     assert_eq!(case, (lib.0 + 100_000, lib.0 + 100_000 + spacing * 29 + 2));
     let correct = scoring.iter().filter(|c| c["correct"] == true).count();
     let top1 = report["top1_accuracy"].as_f64().unwrap();
@@ -234,7 +234,7 @@ fn the_reduced_selftest_scores_blind_cases() {
     // The false-alarm share is the fixed one, not tuned; the tuning grid is reported whole, and
     // the chosen |z| is the best of the fixed share's column on the tuning cases.
     let alarm = report["thresholds"]["false_alarm"].as_f64().unwrap();
-    assert_eq!(alarm, rockdem::gap::FALSE_ALARM);
+    assert_eq!(alarm, rockdem::studies::gap::FALSE_ALARM);
     let grid = report["tuning_grid"].as_array().unwrap();
     assert_eq!(grid.len(), 6 * 6);
     let best = grid
@@ -276,7 +276,7 @@ fn the_reduced_selftest_scores_blind_cases() {
         // The crack map names each crack's specimen (the pattern observables are averaged
         // over specimens); every specimen of the three broke bonds.
         let map = std::fs::read_to_string(dir.join("cracks.csv")).unwrap();
-        let cracks = rockdem::lab::parse_crack_map(&map, "cracks.csv").unwrap();
+        let cracks = rockdem::io::lab::parse_crack_map(&map, "cracks.csv").unwrap();
         let specimens: std::collections::BTreeSet<u32> =
             cracks.iter().map(|c| c.specimen).collect();
         assert_eq!(specimens.into_iter().collect::<Vec<_>>(), [0, 1, 2]);

@@ -6,14 +6,14 @@
 use egui_kittest::kittest::Queryable;
 use egui_kittest::Harness;
 use glam::DVec2;
+use rockdem::lab_test::snapshot::{JointTrace, Snapshot};
 use rockdem::scene::Scene;
-use rockdem::snapshot::{JointTrace, Snapshot};
 use std::path::Path;
 use std::process::Command;
 
 /// A 0.1 m box crossed by layered joints at 30°, 10 mm apart.
 fn layered_snapshot() -> (Snapshot, Scene) {
-    let joints = rockdem::joints::layered(
+    let joints = rockdem::dem::joints::layered(
         DVec2::ZERO,
         DVec2::splat(0.1),
         30f64.to_radians(),
@@ -44,7 +44,8 @@ fn layered_snapshot() -> (Snapshot, Scene) {
 #[test]
 fn the_fracture_inspector_shows_measured_and_requested_statistics() {
     let (snap, scene) = layered_snapshot();
-    let mut harness = Harness::new_ui(|ui| rockdem::gui::inspector::show(ui, Some(&snap), &scene));
+    let mut harness =
+        Harness::new_ui(|ui| rockdem::app::gui::inspector::show(ui, Some(&snap), &scene));
     harness.run();
     harness.get_by_label("P10 /m");
     // Requested P10 of a layered set, 1 / spacing (the measured one is beside it, as close).
@@ -52,7 +53,8 @@ fn the_fracture_inspector_shows_measured_and_requested_statistics() {
     // Measured direction: 30° with no spread.
     harness.get_by_label("30.0 ± 0.0");
     let empty = Snapshot::default();
-    let mut harness = Harness::new_ui(|ui| rockdem::gui::inspector::show(ui, Some(&empty), &scene));
+    let mut harness =
+        Harness::new_ui(|ui| rockdem::app::gui::inspector::show(ui, Some(&empty), &scene));
     harness.run();
     assert!(harness.query_by_label_contains("has no joints").is_some());
 }
@@ -87,7 +89,7 @@ fn the_window_starts_under_xvfb_runs_and_shows_the_specimen() {
         img.dimensions()
     );
     let n = (img.width() * img.height()) as f64;
-    let fill = rockdem::render::PARTICLE_RGB;
+    let fill = rockdem::app::render::PARTICLE_RGB;
     let particles = img
         .pixels()
         .filter(|p| p.0.iter().zip(fill).all(|(a, b)| a.abs_diff(b) <= 6))

@@ -9,13 +9,13 @@
 //! For kn = ks: E = √3·kn/t, ν = 0.
 
 use glam::DVec2;
-use rockdem::bonds::ContactBond;
-use rockdem::contacts::LinearLaw;
-use rockdem::measurement::average_stress;
-use rockdem::model::Model;
-use rockdem::particles::Particles;
-use rockdem::solver::{Solver, TimeStep};
-use rockdem::walls::{Wall, WallRole};
+use rockdem::dem::bonds::ContactBond;
+use rockdem::dem::contacts::LinearLaw;
+use rockdem::dem::model::Model;
+use rockdem::dem::particles::Particles;
+use rockdem::dem::solver::{Solver, TimeStep};
+use rockdem::dem::walls::{Wall, WallRole};
+use rockdem::lab_test::measurement::average_stress;
 
 const R: f64 = 0.5e-3;
 const COLUMNS: usize = 40;

@@ -1,8 +1,8 @@
 //! Layered specimens against the intact rock, and the failure-pattern similarity score.
 
-use rockdem::job::{self, Silent};
-use rockdem::output::failure_pattern;
-use rockdem::pattern::similarity;
+use rockdem::io::output::failure_pattern;
+use rockdem::lab_test::job::{self, Silent};
+use rockdem::lab_test::pattern::similarity;
 use rockdem::scene::Scene;
 
 fn scene(seed: u64, k: Option<f64>) -> Scene {

@@ -1,7 +1,7 @@
 //! The live run the GUI attaches to: commands do what they say, and a run watched live is the
 //! batch job's test, bit for bit.
 
-use rockdem::live::{Command, Event, LiveRun, Speed};
+use rockdem::app::live::{Command, Event, LiveRun, Speed};
 use rockdem::scene::Scene;
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -28,7 +28,7 @@ fn wait_for(run: &LiveRun, seen: &mut Vec<Event>, want: impl Fn(&Event) -> bool)
 #[test]
 fn a_live_run_played_to_the_end_is_the_batch_test() {
     let scene = small();
-    let batch = rockdem::job::run(&scene, &mut rockdem::job::Silent).unwrap();
+    let batch = rockdem::lab_test::job::run(&scene, &mut rockdem::lab_test::job::Silent).unwrap();
     let run = LiveRun::start(scene);
     let mut seen = Vec::new();
     wait_for(&run, &mut seen, |e| matches!(e, Event::Ready { .. }));

@@ -5,9 +5,9 @@
 
 use glam::DVec2;
 use image::RgbaImage;
-use rockdem::bonds::CrackKind;
-use rockdem::render::{gpu, Camera, Geometry, Layers, Offscreen, Style};
-use rockdem::snapshot::{CrackSegment, Field, JointTrace, Snapshot};
+use rockdem::app::render::{gpu, Camera, Geometry, Layers, Offscreen, Style};
+use rockdem::dem::bonds::CrackKind;
+use rockdem::lab_test::snapshot::{CrackSegment, Field, JointTrace, Snapshot};
 use std::path::{Path, PathBuf};
 
 fn validate(name: &str, own: &str) {
@@ -142,7 +142,7 @@ fn assert_matches_golden(name: &str, picture: &RgbaImage) {
 fn px(img: &RgbaImage, cam: &Camera, style: &Style, p: [f32; 2]) -> [u8; 3] {
     let (mut x, y) = cam.world_to_pixel(DVec2::new(p[0] as f64, p[1] as f64));
     if style.legend {
-        x += rockdem::render::overlay::scene_offset(cam.width, style) as f64;
+        x += rockdem::app::render::overlay::scene_offset(cam.width, style) as f64;
     }
     let q = img.get_pixel(x.round() as u32, y.round() as u32).0;
     [q[0], q[1], q[2]]
@@ -176,7 +176,7 @@ fn tiny_scene_matches_its_golden_picture_and_draws_each_feature() {
     let fill = px(&picture, &cam, &style, [0.0, -0.004]);
     assert!(
         fill.iter()
-            .zip(rockdem::render::PARTICLE_RGB)
+            .zip(rockdem::app::render::PARTICLE_RGB)
             .all(|(a, b)| a.abs_diff(b) < 12),
         "fill {fill:?}"
     );
@@ -188,7 +188,7 @@ fn tiny_scene_matches_its_golden_picture_and_draws_each_feature() {
     let style = Style {
         long_side_px: 320,
         field: Field::MeanStress,
-        colormap: rockdem::render::ColorMap::Coolwarm,
+        colormap: rockdem::app::render::ColorMap::Coolwarm,
         layers: Layers {
             bonds: true,
             ..Layers::default()

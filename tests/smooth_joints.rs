@@ -1,12 +1,12 @@
 //! The smooth-joint contact model against exact two-particle cases, through the full solver.
 
 use glam::DVec2;
-use rockdem::bonds::CrackKind;
-use rockdem::contacts::LinearLaw;
-use rockdem::joints::{Joint, JointLaw};
-use rockdem::model::Model;
-use rockdem::particles::Particles;
-use rockdem::solver::{Solver, TimeStep};
+use rockdem::dem::bonds::CrackKind;
+use rockdem::dem::contacts::LinearLaw;
+use rockdem::dem::joints::{Joint, JointLaw};
+use rockdem::dem::model::Model;
+use rockdem::dem::particles::Particles;
+use rockdem::dem::solver::{Solver, TimeStep};
 
 const R: f64 = 0.01;
 const KN_AREA: f64 = 1.0e11; // Pa/m

@@ -1,10 +1,10 @@
 //! Properties of a generated specimen and of the solver that a user relies on without seeing.
 
-use rockdem::loading::{run_ucs, Control};
-use rockdem::measurement::average_stress;
+use rockdem::dem::solver::Solver;
+use rockdem::lab_test::loading::{run_ucs, Control};
+use rockdem::lab_test::measurement::average_stress;
+use rockdem::lab_test::specimen::{build, solver_for};
 use rockdem::scene::Scene;
-use rockdem::solver::Solver;
-use rockdem::specimen::{build, solver_for};
 
 fn small() -> Scene {
     let text = std::fs::read_to_string(concat!(
@@ -59,7 +59,7 @@ fn dropping_and_rebuilding_the_solver_changes_nothing() {
         .model
         .walls
         .iter()
-        .position(|w| w.role == rockdem::walls::WallRole::TopPlaten)
+        .position(|w| w.role == rockdem::dem::walls::WallRole::TopPlaten)
         .unwrap();
     s.model.walls[top].vel = glam::DVec2::new(0.0, -0.05);
     for _ in 0..3000 {
@@ -139,7 +139,7 @@ fn platen_stress_agrees_with_the_average_stress_of_the_particles() {
 fn per_particle_mean_stress_sums_to_the_average_stress() {
     let scene = small();
     let (mut s, mut solver) = build(&scene, &mut |_| {});
-    let mut test = rockdem::loading::UcsTest::new(s.clone(), &scene.loading);
+    let mut test = rockdem::lab_test::loading::UcsTest::new(s.clone(), &scene.loading);
     solver.invalidate();
     solver.prepare(&mut test.specimen.model);
     while test.stress < 30e6 {
@@ -176,8 +176,8 @@ fn per_particle_mean_stress_sums_to_the_average_stress() {
 /// the uninterrupted test ends.
 #[test]
 fn a_resumed_test_ends_exactly_where_an_uninterrupted_one_does() {
-    use rockdem::job::{self, Checkpoint, JobError, JobObserver, Silent};
-    use rockdem::loading::Progress;
+    use rockdem::lab_test::job::{self, Checkpoint, JobError, JobObserver, Silent};
+    use rockdem::lab_test::loading::Progress;
     struct StopAt {
         at: usize,
         rows: usize,

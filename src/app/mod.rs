@@ -1,0 +1,5 @@
+//! What a user looks at: the wgpu renderer, the live solver thread and the egui GUI.
+
+pub mod gui;
+pub mod live;
+pub mod render;

@@ -1,0 +1,9 @@
+//! The mechanics of bonded disks: bodies, contact laws, bonds, smooth joints, walls, the model state and the time stepper.
+
+pub mod bonds;
+pub mod contacts;
+pub mod joints;
+pub mod model;
+pub mod particles;
+pub mod solver;
+pub mod walls;

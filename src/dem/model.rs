@@ -1,0 +1,193 @@
+//! The model: the whole mechanical state of a specimen, and nothing else.
+//!
+//! Particles, walls, the contact list with its history (shear forces, intact bonds), the contact
+//! law, the time step and the clock. A checkpoint is this struct; the solver's scratch (cell grid,
+//! neighbour adjacency, per-step force buffers) lives in `solver::Solver` and can be dropped and
+//! rebuilt without changing a single bit of the results.
+
+use crate::dem::bonds::ContactBond;
+use crate::dem::contacts::{Contact, Geometry, LinearLaw};
+use crate::dem::joints::{Joint, JointContact, JointLaw};
+use crate::dem::particles::Particles;
+use crate::dem::walls::{Wall, WallRole};
+use glam::DVec2;
+use serde::{Deserialize, Serialize};
+
+/// At most this many walls act at once (the genesis box).
+pub const MAX_WALLS: usize = 4;
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Model {
+    pub particles: Particles,
+    pub walls: Vec<Wall>,
+    /// Candidate contacts (pairs within the neighbour cutoff, and every bonded pair), sorted by
+    /// (i, j) with i < j.
+    pub contacts: Vec<Contact>,
+    /// Shear-force history of each particle against each wall slot, N.
+    pub wall_shear: Vec<[f64; MAX_WALLS]>,
+    /// Contact law between grains.
+    pub law: LinearLaw,
+    /// Joint segments (layered joints or a DFN); contacts across them follow `joint_law`.
+    pub joints: Vec<Joint>,
+    pub joint_law: Option<JointLaw>,
+    /// Contacts across joints, sorted by (i, j); disjoint from `contacts`.
+    pub joint_contacts: Vec<JointContact>,
+    /// Local damping coefficient α.
+    pub damping: f64,
+    /// Time step, s.
+    pub dt: f64,
+    /// Steps taken.
+    pub step: u64,
+    /// Simulated time, s.
+    pub time: f64,
+}
+
+impl Model {
+    pub fn new(particles: Particles, law: LinearLaw, damping: f64) -> Self {
+        let n = particles.len();
+        Self {
+            particles,
+            walls: Vec::new(),
+            contacts: Vec::new(),
+            wall_shear: vec![[0.0; MAX_WALLS]; n],
+            law,
+            joints: Vec::new(),
+            joint_law: None,
+            joint_contacts: Vec::new(),
+            damping,
+            dt: 0.0,
+            step: 0,
+            time: 0.0,
+        }
+    }
+
+    pub fn wall(&self, role: WallRole) -> Option<&Wall> {
+        self.walls.iter().find(|w| w.role == role)
+    }
+
+    pub fn wall_mut(&mut self, role: WallRole) -> Option<&mut Wall> {
+        self.walls.iter_mut().find(|w| w.role == role)
+    }
+
+    /// Removes walls; their shear histories are cleared.
+    pub fn remove_walls(&mut self, roles: &[WallRole]) {
+        self.walls.retain(|w| !roles.contains(&w.role));
+        for h in &mut self.wall_shear {
+            *h = [0.0; MAX_WALLS];
+        }
+    }
+
+    /// Geometry of contact `k` now.
+    pub fn geometry(&self, k: usize) -> Option<Geometry> {
+        let c = &self.contacts[k];
+        let (i, j) = (c.i as usize, c.j as usize);
+        let p = &self.particles;
+        Geometry::of(p.body[i].pos, p.radius[i], p.body[j].pos, p.radius[j])
+    }
+
+    /// Whether contact `k` carries force now (touching with any gap closed, or held by a bond).
+    pub fn is_active(&self, k: usize) -> bool {
+        let c = &self.contacts[k];
+        c.bond.is_some() || self.geometry(k).is_some_and(|g| g.overlap > c.gap)
+    }
+
+    /// Normal force (compression positive) and shear force of contact `k` in the current
+    /// configuration, N, from the same law the solver uses.
+    pub fn contact_forces(&self, k: usize) -> Option<(Geometry, f64, f64)> {
+        let g = self.geometry(k)?;
+        if !self.is_active(k) {
+            return None;
+        }
+        let c = &self.contacts[k];
+        Some((g, self.law.kn * (g.overlap - c.gap), c.shear_force))
+    }
+
+    /// Number of intact bonds (grain contacts and joints).
+    pub fn bond_count(&self) -> usize {
+        self.contacts.iter().filter(|c| c.bond.is_some()).count()
+            + self.joint_contacts.iter().filter(|c| c.bonded).count()
+    }
+
+    /// Contacts that touch or are bonded, per particle, walls included.
+    pub fn coordination(&self) -> Vec<usize> {
+        let p = &self.particles;
+        let mut count = vec![0usize; p.len()];
+        for k in 0..self.contacts.len() {
+            if self.is_active(k) {
+                count[self.contacts[k].i as usize] += 1;
+                count[self.contacts[k].j as usize] += 1;
+            }
+        }
+        for c in &self.joint_contacts {
+            if c.transmitted() != (0.0, 0.0) {
+                count[c.i as usize] += 1;
+                count[c.j as usize] += 1;
+            }
+        }
+        for (i, c) in count.iter_mut().enumerate() {
+            *c += self
+                .walls
+                .iter()
+                .filter(|w| w.distance(p.body[i].pos) < p.radius[i])
+                .count();
+        }
+        count
+    }
+
+    /// Elastic energy stored in the contact springs (grains and walls), J.
+    pub fn strain_energy(&self) -> f64 {
+        let mut e = 0.0;
+        for k in 0..self.contacts.len() {
+            if let Some((_, fn_, fs)) = self.contact_forces(k) {
+                e += 0.5 * fn_ * fn_ / self.law.kn + 0.5 * fs * fs / self.law.ks;
+            }
+        }
+        if let Some(law) = &self.joint_law {
+            for c in &self.joint_contacts {
+                let (fn_, fs) = c.transmitted();
+                e += 0.5 * fn_ * fn_ / (law.kn * c.area) + 0.5 * fs * fs / (law.ks * c.area);
+            }
+        }
+        let p = &self.particles;
+        for (slot, w) in self.walls.iter().enumerate() {
+            for i in 0..p.len() {
+                let overlap = p.radius[i] - w.distance(p.body[i].pos);
+                if overlap > 0.0 {
+                    let fs = self.wall_shear[i][slot];
+                    e += 0.5 * w.law.kn * overlap * overlap + 0.5 * fs * fs / w.law.ks;
+                }
+            }
+        }
+        e
+    }
+
+    /// Installs a contact bond on every pair that touches (overlap ≥ 0), drawing its strengths
+    /// from `draw(i, j)`; returns how many were installed.
+    pub fn bond_touching_pairs(
+        &mut self,
+        mut draw: impl FnMut(usize, usize) -> ContactBond,
+    ) -> usize {
+        let mut installed = 0;
+        for k in 0..self.contacts.len() {
+            let touching = self.geometry(k).is_some_and(|g| g.overlap >= 0.0);
+            if touching {
+                let c = self.contacts[k];
+                self.contacts[k].bond = Some(draw(c.i as usize, c.j as usize));
+                installed += 1;
+            }
+        }
+        installed
+    }
+
+    /// Bounding box of the particles (centres ± radii): (min, max), m.
+    pub fn extent(&self) -> (DVec2, DVec2) {
+        let p = &self.particles;
+        let mut lo = DVec2::splat(f64::INFINITY);
+        let mut hi = DVec2::splat(f64::NEG_INFINITY);
+        for (b, r) in p.body.iter().zip(&p.radius) {
+            lo = lo.min(b.pos - DVec2::splat(*r));
+            hi = hi.max(b.pos + DVec2::splat(*r));
+        }
+        (lo, hi)
+    }
+}

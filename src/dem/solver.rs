@@ -1,0 +1,694 @@
+//! The explicit time-stepping solver: neighbour search, contact forces, integration.
+//!
+//! One step is three passes:
+//! 1. **Contacts**, in parallel per contact: each contact computes its forces from the current
+//!    positions and half-step velocities and writes them to its own slot (no sharing).
+//! 2. **Particles**, in parallel per particle: each particle sums its contacts' forces in a fixed
+//!    order (a CSR adjacency built with the neighbour list), adds wall contacts, applies PFC local
+//!    damping per degree of freedom and advances by central differences:
+//!    v(t+Δt/2) = v(t−Δt/2) + (F + F_d)/m·Δt, x(t+Δt) = x(t) + v(t+Δt/2)·Δt.
+//! 3. **Walls** move with their velocities.
+//!
+//! No atomics and no locks: every sum runs in an order fixed by the data, and the per-chunk
+//! reductions use chunks of fixed size combined in chunk order, so the results are bit-identical
+//! on any number of threads.
+//!
+//! Neighbours come from a cell grid (cell size 2·Rmax + skin) into a Verlet list of pairs within
+//! Ri + Rj + skin, rebuilt when some particle has moved more than half the skin since the last
+//! build. Contact history carries over by a merge of the sorted old and new lists; bonded pairs
+//! stay in the list whatever their distance.
+//!
+//! The time step is safety × min over particles of √(m/k_tran) and √(I/k_rot), with k_tran the sum
+//! of the larger of kn, ks over the particle's contacts (at least one contact's worth, so a
+//! particle that is free now is safe when it lands) and k_rot the sum of ks·arm². It is chosen
+//! when a phase starts (`invalidate`) and then held, so that the run is a function of the model
+//! alone; the critical step is re-evaluated at every rebuild and the smallest is reported, so a
+//! test can say whether its step stayed below critical.
+
+use crate::dem::bonds::CrackKind;
+use crate::dem::contacts::{linear_contact_bond, Contact, ContactForce, Geometry};
+use crate::dem::joints::{joint_between, smooth_joint, JointContact};
+use crate::dem::model::{Model, MAX_WALLS};
+use crate::dem::walls::wall_contact;
+use glam::DVec2;
+use rayon::prelude::*;
+use std::time::Instant;
+
+const CONTACT_CHUNK: usize = 2048;
+const PARTICLE_CHUNK: usize = 1024;
+const RETIME_EVERY: u64 = 1000;
+
+/// A bond that broke in the last step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BondBreak {
+    pub i: u32,
+    pub j: u32,
+    pub kind: CrackKind,
+    /// Contact point, m.
+    pub point: DVec2,
+    /// Unit normal from i to j at the moment of failure.
+    pub normal: DVec2,
+}
+
+/// Forces the walls felt in the last step.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct WallLoad {
+    /// Force of the particles on the wall, N.
+    pub force: DVec2,
+    /// Summed normal stiffness of the wall's contacts, N/m.
+    pub stiffness: f64,
+    /// Number of particles touching the wall.
+    pub contacts: usize,
+}
+
+impl WallLoad {
+    /// Compressive stress on a wall of loaded area `area` with inward normal `normal`, Pa.
+    pub fn stress(&self, normal: DVec2, area: f64) -> f64 {
+        -self.force.dot(normal) / area
+    }
+}
+
+/// Time-step rule.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TimeStep {
+    /// safety × critical step, re-evaluated at each neighbour rebuild.
+    Auto { safety: f64 },
+    /// A fixed step, s.
+    Fixed(f64),
+}
+
+/// Scratch for stepping a `Model`: everything here can be rebuilt from the model.
+pub struct Solver {
+    skin: f64,
+    time_step: TimeStep,
+    ref_pos: Vec<DVec2>,
+    adjacency_start: Vec<u32>,
+    adjacency: Vec<u32>,
+    forces: Vec<ContactForce>,
+    cracked: Vec<Option<CrackKind>>,
+    joint_forces: Vec<ContactForce>,
+    joint_cracked: Vec<Option<CrackKind>>,
+    breaks: Vec<BondBreak>,
+    wall_loads: [WallLoad; MAX_WALLS],
+    stale: bool,
+    retime: bool,
+    rebuilds: u64,
+    critical_dt: f64,
+    min_critical_dt: f64,
+    timing: PassTimes,
+}
+
+/// Wall-clock seconds spent in each part of the step since the solver was made (for `bench`
+/// and profiles; `contacts` includes `joints`).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct PassTimes {
+    pub rebuild: f64,
+    pub contacts: f64,
+    pub joints: f64,
+    pub particles: f64,
+}
+
+struct ParticleChunkSum {
+    walls: [WallLoad; MAX_WALLS],
+    max_disp2: f64,
+}
+
+impl Solver {
+    pub fn new(skin: f64, time_step: TimeStep) -> Self {
+        Self {
+            skin,
+            time_step,
+            ref_pos: Vec::new(),
+            adjacency_start: Vec::new(),
+            adjacency: Vec::new(),
+            forces: Vec::new(),
+            cracked: Vec::new(),
+            joint_forces: Vec::new(),
+            joint_cracked: Vec::new(),
+            breaks: Vec::new(),
+            wall_loads: [WallLoad::default(); MAX_WALLS],
+            stale: true,
+            retime: false,
+            rebuilds: 0,
+            critical_dt: f64::INFINITY,
+            min_critical_dt: f64::INFINITY,
+            timing: PassTimes::default(),
+        }
+    }
+
+    /// Forces a neighbour rebuild and a new time step before the next step (after radii or
+    /// particles changed).
+    pub fn invalidate(&mut self) {
+        self.stale = true;
+        self.retime = true;
+        self.min_critical_dt = f64::INFINITY;
+    }
+
+    pub fn set_time_step(&mut self, rule: TimeStep) {
+        self.time_step = rule;
+        self.invalidate();
+    }
+
+    /// Bonds broken in the last step, in contact order.
+    pub fn breaks(&self) -> &[BondBreak] {
+        &self.breaks
+    }
+
+    /// What each wall (by slot in `model.walls`) felt in the last step.
+    pub fn wall_load(&self, slot: usize) -> WallLoad {
+        self.wall_loads[slot]
+    }
+
+    pub fn rebuilds(&self) -> u64 {
+        self.rebuilds
+    }
+
+    pub fn pass_times(&self) -> PassTimes {
+        self.timing
+    }
+
+    /// The critical time step at the last neighbour rebuild, s.
+    pub fn critical_timestep(&self) -> f64 {
+        self.critical_dt
+    }
+
+    /// The smallest critical time step seen since the phase began (the last `invalidate`), s.
+    pub fn min_critical_timestep(&self) -> f64 {
+        self.min_critical_dt
+    }
+
+    /// Rebuilds the neighbour list (keeping contact history) and the time step if needed, without
+    /// stepping.
+    pub fn prepare(&mut self, model: &mut Model) {
+        if self.stale || self.ref_pos.len() != model.particles.len() {
+            self.rebuild(model);
+        }
+    }
+
+    /// Advances the model by one time step.
+    pub fn step(&mut self, model: &mut Model) {
+        let t0 = Instant::now();
+        self.prepare(model);
+        let t1 = Instant::now();
+        self.contact_pass(model);
+        let t2 = Instant::now();
+        let max_disp2 = self.particle_pass(model);
+        let t3 = Instant::now();
+        self.timing.rebuild += (t1 - t0).as_secs_f64();
+        self.timing.contacts += (t2 - t1).as_secs_f64();
+        self.timing.particles += (t3 - t2).as_secs_f64();
+        let dt = model.dt;
+        for w in &mut model.walls {
+            w.point += w.vel * dt;
+        }
+        model.step += 1;
+        model.time += dt;
+        // More contacts form as a specimen is loaded, and the critical step shrinks with them.
+        // Every RETIME_EVERY steps the automatic step is lowered (never raised) to keep it at
+        // safety × critical. The check depends on the model alone (touching and bonded contacts),
+        // so a resumed or re-meshed run lowers it at the same steps.
+        if let TimeStep::Auto { safety } = self.time_step {
+            if model.step.is_multiple_of(RETIME_EVERY) {
+                let critical = critical_timestep(model);
+                self.min_critical_dt = self.min_critical_dt.min(critical);
+                model.dt = model.dt.min(safety * critical);
+            }
+        }
+        let half_skin = 0.5 * self.skin;
+        if max_disp2 > half_skin * half_skin {
+            self.stale = true;
+        }
+    }
+
+    fn contact_pass(&mut self, model: &mut Model) {
+        let dt = model.dt;
+        let law = model.law;
+        let bodies = &model.particles.body;
+        let radius = &model.particles.radius;
+        let broken = law_pass(
+            &mut model.contacts,
+            &mut self.forces,
+            &mut self.cracked,
+            |c| {
+                let (i, j) = (c.i as usize, c.j as usize);
+                linear_contact_bond(&law, &bodies[i], radius[i], &bodies[j], radius[j], c, dt)
+            },
+        );
+        let joints_start = Instant::now();
+        let joint_broken = match &model.joint_law {
+            Some(jlaw) => law_pass(
+                &mut model.joint_contacts,
+                &mut self.joint_forces,
+                &mut self.joint_cracked,
+                |c| {
+                    let (i, j) = (c.i as usize, c.j as usize);
+                    smooth_joint(jlaw, &bodies[i], radius[i], &bodies[j], radius[j], c, dt)
+                },
+            ),
+            None => 0,
+        };
+        self.timing.joints += joints_start.elapsed().as_secs_f64();
+        self.breaks.clear();
+        let record = |breaks: &mut Vec<BondBreak>,
+                      i: u32,
+                      j: u32,
+                      kind: CrackKind,
+                      normal: Option<DVec2>| {
+            let (a, b) = (i as usize, j as usize);
+            let pi = bodies[a].pos;
+            let d = bodies[b].pos - pi;
+            let dist = d.length();
+            let line = d / dist;
+            let overlap = radius[a] + radius[b] - dist;
+            breaks.push(BondBreak {
+                i,
+                j,
+                kind,
+                point: pi + line * (radius[a] - 0.5 * overlap),
+                normal: normal.unwrap_or(line),
+            });
+        };
+        if broken > 0 {
+            for (k, crack) in self.cracked.iter().enumerate() {
+                if let Some(kind) = crack {
+                    let c = &model.contacts[k];
+                    record(&mut self.breaks, c.i, c.j, *kind, None);
+                }
+            }
+        }
+        if joint_broken > 0 {
+            for (k, crack) in self.joint_cracked.iter().enumerate() {
+                if let Some(kind) = crack {
+                    let c = &model.joint_contacts[k];
+                    record(&mut self.breaks, c.i, c.j, *kind, Some(c.normal));
+                }
+            }
+        }
+    }
+
+    fn particle_pass(&mut self, model: &mut Model) -> f64 {
+        let dt = model.dt;
+        let alpha = model.damping;
+        let walls = &model.walls;
+        let p = &mut model.particles;
+        let (radius, inv_mass, inv_inertia) = (&p.radius, &p.inv_mass, &p.inv_inertia);
+        let forces = &self.forces;
+        let joint_forces = &self.joint_forces;
+        let start = &self.adjacency_start;
+        let adjacency = &self.adjacency;
+        let ref_pos = &self.ref_pos;
+        let sums: Vec<ParticleChunkSum> = p
+            .body
+            .par_chunks_mut(PARTICLE_CHUNK)
+            .zip(model.wall_shear.par_chunks_mut(PARTICLE_CHUNK))
+            .enumerate()
+            .map(|(chunk, (bodies, shear))| {
+                let mut sum = ParticleChunkSum {
+                    walls: [WallLoad::default(); MAX_WALLS],
+                    max_disp2: 0.0,
+                };
+                let first = chunk * PARTICLE_CHUNK;
+                for (local, (b, hist)) in bodies.iter_mut().zip(shear).enumerate() {
+                    let idx = first + local;
+                    let mut f = DVec2::ZERO;
+                    let mut m = 0.0;
+                    for &e in &adjacency[start[idx] as usize..start[idx + 1] as usize] {
+                        let cf = if e & 2 == 0 {
+                            &forces[(e >> 2) as usize]
+                        } else {
+                            &joint_forces[(e >> 2) as usize]
+                        };
+                        if e & 1 == 0 {
+                            f -= cf.on_j;
+                            m += cf.moment_i;
+                        } else {
+                            f += cf.on_j;
+                            m += cf.moment_j;
+                        }
+                    }
+                    for (slot, wall) in walls.iter().enumerate() {
+                        let (fw, mw) = wall_contact(wall, b, radius[idx], &mut hist[slot], dt);
+                        if fw != DVec2::ZERO || hist[slot] != 0.0 {
+                            let load = &mut sum.walls[slot];
+                            load.force -= fw;
+                            load.stiffness += wall.law.kn;
+                            load.contacts += 1;
+                        }
+                        f += fw;
+                        m += mw;
+                    }
+                    f.x -= alpha * f.x.abs() * signum0(b.vel.x);
+                    f.y -= alpha * f.y.abs() * signum0(b.vel.y);
+                    m -= alpha * m.abs() * signum0(b.spin);
+                    b.vel += f * (dt * inv_mass[idx]);
+                    b.spin += m * (dt * inv_inertia[idx]);
+                    b.pos += b.vel * dt;
+                    b.rot += b.spin * dt;
+                    let d2 = (b.pos - ref_pos[idx]).length_squared();
+                    if d2 > sum.max_disp2 {
+                        sum.max_disp2 = d2;
+                    }
+                }
+                sum
+            })
+            .collect();
+        self.wall_loads = [WallLoad::default(); MAX_WALLS];
+        let mut max_disp2: f64 = 0.0;
+        for s in &sums {
+            for (total, part) in self.wall_loads.iter_mut().zip(&s.walls) {
+                total.force += part.force;
+                total.stiffness += part.stiffness;
+                total.contacts += part.contacts;
+            }
+            max_disp2 = max_disp2.max(s.max_disp2);
+        }
+        max_disp2
+    }
+
+    fn rebuild(&mut self, model: &mut Model) {
+        let n = model.particles.len();
+        let fresh = find_pairs(&model.particles.body, &model.particles.radius, self.skin);
+        let (contacts, joint_contacts) = merge_history(model, &fresh);
+        model.contacts = contacts;
+        model.joint_contacts = joint_contacts;
+        if model.wall_shear.len() != n {
+            model.wall_shear.resize(n, [0.0; MAX_WALLS]);
+        }
+        self.build_adjacency(n, model);
+        let m = model.contacts.len();
+        self.forces.clear();
+        self.forces.resize(m, ContactForce::default());
+        self.cracked.clear();
+        self.cracked.resize(m, None);
+        let mj = model.joint_contacts.len();
+        self.joint_forces.clear();
+        self.joint_forces.resize(mj, ContactForce::default());
+        self.joint_cracked.clear();
+        self.joint_cracked.resize(mj, None);
+        self.ref_pos.clear();
+        self.ref_pos
+            .extend(model.particles.body.iter().map(|b| b.pos));
+        self.critical_dt = critical_timestep(model);
+        self.min_critical_dt = self.min_critical_dt.min(self.critical_dt);
+        // The step is chosen only when asked (a new phase, changed radii) or for a model that has
+        // none, never by a rebuild the skin triggered: so a fresh solver on a saved model goes on
+        // exactly as the old one would have.
+        if self.retime || model.dt <= 0.0 {
+            model.dt = match self.time_step {
+                TimeStep::Auto { safety } => safety * self.critical_dt,
+                TimeStep::Fixed(dt) => dt,
+            };
+        }
+        self.stale = false;
+        self.retime = false;
+        self.rebuilds += 1;
+    }
+
+    /// The CSR list of each particle's contacts: entry = index << 2 | list << 1 | side, list 0 for
+    /// grain contacts and 1 for joint contacts, side 0 when the particle is the contact's i.
+    fn build_adjacency(&mut self, n: usize, model: &Model) {
+        let pairs = || {
+            let plain = model
+                .contacts
+                .iter()
+                .enumerate()
+                .map(|(k, c)| (k as u32, 0u32, c.i, c.j));
+            let joint = model
+                .joint_contacts
+                .iter()
+                .enumerate()
+                .map(|(k, c)| (k as u32, 2u32, c.i, c.j));
+            plain.chain(joint)
+        };
+        let mut count = vec![0u32; n + 1];
+        for (_, _, i, j) in pairs() {
+            count[i as usize + 1] += 1;
+            count[j as usize + 1] += 1;
+        }
+        for k in 0..n {
+            count[k + 1] += count[k];
+        }
+        let mut fill = count.clone();
+        self.adjacency.clear();
+        self.adjacency.resize(count[n] as usize, 0);
+        for (k, list, i, j) in pairs() {
+            let (i, j) = (i as usize, j as usize);
+            self.adjacency[fill[i] as usize] = (k << 2) | list;
+            fill[i] += 1;
+            self.adjacency[fill[j] as usize] = (k << 2) | list | 1;
+            fill[j] += 1;
+        }
+        self.adjacency_start = count;
+    }
+}
+
+/// Runs one contact law over a contact list in parallel chunks, each contact writing only its
+/// own force and crack slots; returns how many bonds broke.
+fn law_pass<C: Send>(
+    contacts: &mut [C],
+    forces: &mut [ContactForce],
+    cracked: &mut [Option<CrackKind>],
+    law: impl Fn(&mut C) -> (ContactForce, Option<CrackKind>) + Sync,
+) -> usize {
+    contacts
+        .par_chunks_mut(CONTACT_CHUNK)
+        .zip(forces.par_chunks_mut(CONTACT_CHUNK))
+        .zip(cracked.par_chunks_mut(CONTACT_CHUNK))
+        .map(|((contacts, forces), cracked)| {
+            let mut broken = 0;
+            for ((c, f), k) in contacts.iter_mut().zip(forces).zip(cracked) {
+                let (force, crack) = law(c);
+                *f = force;
+                *k = crack;
+                broken += crack.is_some() as usize;
+            }
+            broken
+        })
+        .sum()
+}
+
+#[inline]
+fn signum0(v: f64) -> f64 {
+    if v > 0.0 {
+        1.0
+    } else if v < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
+}
+
+/// All pairs (i < j) whose surfaces are closer than `skin`, sorted by (i, j).
+pub fn find_pairs(
+    bodies: &[crate::dem::particles::Body],
+    radius: &[f64],
+    skin: f64,
+) -> Vec<(u32, u32)> {
+    let n = bodies.len();
+    if n == 0 {
+        return Vec::new();
+    }
+    let r_max = radius.iter().cloned().fold(0.0, f64::max);
+    let cell = 2.0 * r_max + skin;
+    let mut lo = DVec2::splat(f64::INFINITY);
+    let mut hi = DVec2::splat(f64::NEG_INFINITY);
+    for b in bodies {
+        lo = lo.min(b.pos);
+        hi = hi.max(b.pos);
+    }
+    let nx = (((hi.x - lo.x) / cell) as usize + 1).max(1);
+    let ny = (((hi.y - lo.y) / cell) as usize + 1).max(1);
+    let cell_of = |p: DVec2| -> (usize, usize) {
+        let cx = (((p.x - lo.x) / cell) as usize).min(nx - 1);
+        let cy = (((p.y - lo.y) / cell) as usize).min(ny - 1);
+        (cx, cy)
+    };
+    let mut start = vec![0u32; nx * ny + 1];
+    let cells: Vec<(usize, usize)> = bodies.iter().map(|b| cell_of(b.pos)).collect();
+    for &(cx, cy) in &cells {
+        start[cy * nx + cx + 1] += 1;
+    }
+    for k in 0..nx * ny {
+        start[k + 1] += start[k];
+    }
+    let mut fill = start.clone();
+    let mut items = vec![0u32; n];
+    for (i, &(cx, cy)) in cells.iter().enumerate() {
+        let c = cy * nx + cx;
+        items[fill[c] as usize] = i as u32;
+        fill[c] += 1;
+    }
+    (0..n)
+        .into_par_iter()
+        .with_min_len(512)
+        .flat_map_iter(|i| {
+            let (cx, cy) = cells[i];
+            let pi = bodies[i].pos;
+            let ri = radius[i];
+            let mut near: Vec<u32> = Vec::new();
+            for y in cy.saturating_sub(1)..(cy + 2).min(ny) {
+                for x in cx.saturating_sub(1)..(cx + 2).min(nx) {
+                    let c = y * nx + x;
+                    for &j in &items[start[c] as usize..start[c + 1] as usize] {
+                        if (j as usize) <= i {
+                            continue;
+                        }
+                        let reach = ri + radius[j as usize] + skin;
+                        if (bodies[j as usize].pos - pi).length_squared() < reach * reach {
+                            near.push(j);
+                        }
+                    }
+                }
+            }
+            near.sort_unstable();
+            near.into_iter().map(move |j| (i as u32, j))
+        })
+        .collect()
+}
+
+/// The new candidate lists (grain contacts, joint contacts) with the history of the old ones
+/// carried over. A pair keeps the list it was in; a new pair goes to the joint list when a joint
+/// crosses its centre line. Bonded pairs that are no longer candidates are kept.
+fn merge_history(model: &Model, fresh: &[(u32, u32)]) -> (Vec<Contact>, Vec<JointContact>) {
+    let old = &model.contacts;
+    let old_joint = &model.joint_contacts;
+    let mut plain = Vec::with_capacity(fresh.len() + 16);
+    let mut joint = Vec::with_capacity(old_joint.len() + 16);
+    let (mut a, mut b) = (0, 0);
+    let p = &model.particles;
+    let classify = |i: u32, j: u32| -> Option<JointContact> {
+        if model.joints.is_empty() {
+            return None;
+        }
+        let (pi, pj) = (p.body[i as usize].pos, p.body[j as usize].pos);
+        let (k, normal) = joint_between(&model.joints, pi, pj)?;
+        let (ri, rj) = (p.radius[i as usize], p.radius[j as usize]);
+        let g = Geometry::of(pi, ri, pj, rj)?;
+        let area = crate::dem::bonds::bond_section(ri, rj, p.thickness);
+        let kn = model.joint_law.map(|l| l.kn * area).unwrap_or(model.law.kn);
+        // Start from the normal force the ordinary contact would carry, resolved on the joint
+        // (with the joint's own stiffness for a gap, so a gap closes where it should).
+        let start = if g.overlap > 0.0 {
+            model.law.kn * g.overlap * g.normal.dot(normal)
+        } else {
+            kn * g.overlap * g.normal.dot(normal)
+        };
+        Some(JointContact::new(i, j, k, normal, area, start))
+    };
+    for &(i, j) in fresh {
+        let key = (i, j);
+        while a < old.len() && (old[a].i, old[a].j) < key {
+            if old[a].bond.is_some() {
+                plain.push(old[a]);
+            }
+            a += 1;
+        }
+        while b < old_joint.len() && (old_joint[b].i, old_joint[b].j) < key {
+            if old_joint[b].bonded {
+                joint.push(old_joint[b]);
+            }
+            b += 1;
+        }
+        if a < old.len() && (old[a].i, old[a].j) == key {
+            plain.push(old[a]);
+            a += 1;
+        } else if b < old_joint.len() && (old_joint[b].i, old_joint[b].j) == key {
+            joint.push(old_joint[b]);
+            b += 1;
+        } else if let Some(jc) = classify(i, j) {
+            joint.push(jc);
+        } else {
+            plain.push(Contact::new(i, j));
+        }
+    }
+    plain.extend(old[a..].iter().filter(|c| c.bond.is_some()));
+    joint.extend(old_joint[b..].iter().filter(|c| c.bonded));
+    (plain, joint)
+}
+
+/// The critical time step of the current contact network, s.
+pub fn critical_timestep(model: &Model) -> f64 {
+    let p = &model.particles;
+    let n = p.len();
+    let law = model.law;
+    let k_one = law.kn.max(law.ks);
+    let mut k_tran = vec![0.0; n];
+    let mut k_rot = vec![0.0; n];
+    for k in 0..model.contacts.len() {
+        if let Some(g) = model.geometry(k) {
+            let c = &model.contacts[k];
+            if c.bond.is_some() || g.overlap > 0.0 {
+                let (i, j) = (c.i as usize, c.j as usize);
+                k_tran[i] += k_one;
+                k_tran[j] += k_one;
+                k_rot[i] += law.ks * g.arm_i * g.arm_i;
+                k_rot[j] += law.ks * g.arm_j * g.arm_j;
+            }
+        }
+    }
+    if let Some(jl) = &model.joint_law {
+        for c in &model.joint_contacts {
+            let (i, j) = (c.i as usize, c.j as usize);
+            let k = jl.kn.max(jl.ks) * c.area;
+            k_tran[i] += k;
+            k_tran[j] += k;
+            k_rot[i] += jl.ks * c.area * p.radius[i] * p.radius[i];
+            k_rot[j] += jl.ks * c.area * p.radius[j] * p.radius[j];
+        }
+    }
+    for w in &model.walls {
+        let kw = w.law.kn.max(w.law.ks);
+        for i in 0..n {
+            let d = w.distance(p.body[i].pos);
+            if d < p.radius[i] {
+                k_tran[i] += kw;
+                k_rot[i] += w.law.ks * d * d;
+            }
+        }
+    }
+    let mut dt = f64::INFINITY;
+    for i in 0..n {
+        let kt = k_tran[i].max(k_one);
+        let kr = k_rot[i].max(law.ks * p.radius[i] * p.radius[i]);
+        dt = dt
+            .min((p.mass[i] / kt).sqrt())
+            .min((p.inertia[i] / kr).sqrt());
+    }
+    dt
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dem::bonds::ContactBond;
+
+    #[test]
+    fn merge_keeps_history_of_surviving_pairs_and_bonded_ones() {
+        let mut p = crate::dem::particles::Particles::new(1.0, 1.0);
+        for k in 0..6 {
+            p.push(DVec2::new(k as f64, 0.0), 0.4);
+        }
+        let law = crate::dem::contacts::LinearLaw {
+            kn: 1.0,
+            ks: 1.0,
+            friction: 0.5,
+            rolling: 0.0,
+        };
+        let mut model = Model::new(p, law, 0.0);
+        let mut a = Contact::new(0, 1);
+        a.shear_force = 3.0;
+        let mut b = Contact::new(0, 5);
+        b.bond = Some(ContactBond {
+            normal_strength_n: 1.0,
+            shear_strength_n: 1.0,
+        });
+        let c = Contact::new(2, 3);
+        model.contacts = vec![a, b, c];
+        let (merged, joints) = merge_history(&model, &[(0, 1), (1, 2)]);
+        assert!(joints.is_empty());
+        assert_eq!(merged.len(), 3);
+        assert_eq!(merged[0].shear_force, 3.0);
+        assert_eq!((merged[1].i, merged[1].j), (0, 5));
+        assert_eq!((merged[2].i, merged[2].j), (1, 2));
+    }
+}

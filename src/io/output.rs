@@ -1,0 +1,627 @@
+//! Writing results: an output folder is complete or absent.
+//!
+//! Everything is written into a staging folder `DIR.partial` beside the target; only when every
+//! file is written does it replace `DIR` (rename). A run that fails or is interrupted leaves no
+//! `DIR` that looks complete — only the `.partial` folder, which the next run clears.
+
+use crate::dem::bonds::CrackKind;
+use crate::dem::joints::Joint;
+use crate::lab_test::ae::Crack;
+use crate::lab_test::job::JobOutcome;
+use crate::lab_test::loading::CurveRow;
+use crate::lab_test::pattern::{CrackMark, FailurePattern};
+use crate::scene::{Scene, MPA};
+use anyhow::{Context, Result};
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+
+/// Writes all outputs of one run into `dir`, atomically.
+pub fn write_run(dir: &Path, scene: &Scene, out: &JobOutcome, wall_s: f64) -> Result<PathBuf> {
+    write_run_into(Staging::new(dir)?, scene, out, wall_s)
+}
+
+/// Writes all outputs of one run into a staging folder that may already hold part of them
+/// (frames written while the test ran), then commits it. A checkpoint in it is dropped: the run
+/// it was for is complete.
+pub fn write_run_into(
+    staging: Staging,
+    scene: &Scene,
+    out: &JobOutcome,
+    wall_s: f64,
+) -> Result<PathBuf> {
+    let checkpoint = staging.path("checkpoint.bin");
+    if checkpoint.exists() {
+        std::fs::remove_file(&checkpoint)
+            .with_context(|| format!("cannot remove {}", checkpoint.display()))?;
+    }
+    save_snapshot(&staging.path(SNAPSHOT_FILE), &out.snapshot)?;
+    write_curve(&staging.path("curve.csv"), &out.record.curve)?;
+    write_cracks(&staging.path("cracks.csv"), &out.record.cracks)?;
+    write_ae(&staging.path("ae.csv"), out)?;
+    write_ae_per_stress(&staging.path("ae_stress.csv"), out)?;
+    write_joints(&staging.path("joints.csv"), &out.specimen.model.joints)?;
+    let title = match scene.loading.test {
+        crate::scene::TestKind::Ucs => format!(
+            "{} — UCS {:.1} MPa, E {:.2} GPa",
+            scene.name,
+            out.results.ucs / MPA,
+            out.results.young_tangent / 1e9
+        ),
+        crate::scene::TestKind::Brazilian => format!(
+            "{} — Brazilian: tensile strength 2F/(πDt) = {:.1} MPa (axis: F/(D·t))",
+            scene.name,
+            brazilian_tensile_strength(out.results.ucs) / MPA
+        ),
+        crate::scene::TestKind::Biaxial => format!(
+            "{} — biaxial at σ3 = {:.1} MPa: peak σ1 {:.1} MPa, E {:.2} GPa",
+            scene.name,
+            scene.loading.confining_stress_mpa,
+            out.results.ucs / MPA,
+            out.results.young_tangent / 1e9
+        ),
+    };
+    let peak_label = match scene.loading.test {
+        crate::scene::TestKind::Ucs => "UCS",
+        crate::scene::TestKind::Brazilian => "peak F/(D·t)",
+        crate::scene::TestKind::Biaxial => "peak σ1",
+    };
+    crate::io::plot::curve_png(&staging.path("curve.png"), &title, peak_label, out)?;
+    let pattern = failure_pattern(out);
+    let p = &out.specimen.model.particles;
+    crate::io::plot::cracks_png(
+        &staging.path("cracks.png"),
+        &crate::io::plot::PatternView {
+            pattern: &pattern,
+            joints: &out.specimen.model.joints,
+            particles: Some((&p.body, &p.radius)),
+            mark: mean_radius(out),
+            title: format!("{} — cracks at the end", scene.name),
+        },
+    )?;
+    std::fs::write(staging.path("scene.ron"), scene.to_ron_string())?;
+    write_json(&staging.path("summary.json"), &summary(scene, out, wall_s))?;
+    staging.commit()
+}
+
+/// The Brazilian tensile strength 2F/(πDt) from the peak platen stress F/(D·t), Pa.
+pub fn brazilian_tensile_strength(peak_platen_stress: f64) -> f64 {
+    2.0 * peak_platen_stress / std::f64::consts::PI
+}
+
+fn mean_radius(out: &JobOutcome) -> f64 {
+    let r = &out.specimen.model.particles.radius;
+    r.iter().sum::<f64>() / r.len().max(1) as f64
+}
+
+/// The failure pattern of a run: its cracks over the specimen's initial box.
+pub fn failure_pattern(out: &JobOutcome) -> FailurePattern {
+    let s = &out.specimen;
+    let (lo, hi) = s.model.extent();
+    let centre = 0.5 * (lo + hi);
+    let half = glam::DVec2::new(0.5 * s.width, 0.5 * s.height);
+    FailurePattern {
+        lo: centre - half,
+        hi: centre + half,
+        cracks: out
+            .record
+            .cracks
+            .iter()
+            .map(|c| CrackMark {
+                pos: c.pos,
+                angle_deg: c.angle_deg,
+                kind: c.kind,
+            })
+            .collect(),
+    }
+}
+
+/// `joints.csv`: set, x1_m, y1_m, x2_m, y2_m of every joint segment.
+pub fn write_joints(path: &Path, joints: &[Joint]) -> Result<()> {
+    let mut w =
+        csv::Writer::from_path(path).with_context(|| format!("cannot write {}", path.display()))?;
+    w.write_record(["set", "x1_m", "y1_m", "x2_m", "y2_m"])?;
+    for j in joints {
+        w.write_record([
+            j.set.to_string(),
+            format!("{:.9e}", j.a.x),
+            format!("{:.9e}", j.a.y),
+            format!("{:.9e}", j.b.x),
+            format!("{:.9e}", j.b.y),
+        ])?;
+    }
+    w.flush()?;
+    Ok(())
+}
+
+/// The saved end state of a run, which `rockdem render` draws again with other layers or colours.
+pub const SNAPSHOT_FILE: &str = "final.snap";
+
+/// Saves a snapshot (postcard, compact binary).
+pub fn save_snapshot(path: &Path, snap: &crate::lab_test::snapshot::Snapshot) -> Result<()> {
+    let bytes = postcard::to_allocvec(snap)?;
+    std::fs::write(path, bytes).with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// Loads a snapshot saved by `save_snapshot`.
+pub fn load_snapshot(path: &Path) -> Result<crate::lab_test::snapshot::Snapshot> {
+    let bytes = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
+    postcard::from_bytes(&bytes).with_context(|| {
+        format!(
+            "{} is not a rockdem snapshot of this version (re-run the scene to write it again)",
+            path.display()
+        )
+    })
+}
+
+/// A staging folder that becomes the output folder on `commit`.
+pub struct Staging {
+    pub dir: PathBuf,
+    target: PathBuf,
+}
+
+impl Staging {
+    pub fn new(target: &Path) -> Result<Self> {
+        let dir = Self::staging_dir(target);
+        if dir.exists() {
+            std::fs::remove_dir_all(&dir)
+                .with_context(|| format!("cannot clear {}", dir.display()))?;
+        }
+        std::fs::create_dir_all(&dir)
+            .with_context(|| format!("cannot create {}", dir.display()))?;
+        Ok(Self {
+            dir,
+            target: target.to_path_buf(),
+        })
+    }
+
+    /// The staging folder of `target` as it is (created if missing): for a run that writes into
+    /// it while it goes (frames, checkpoints) and commits at the end.
+    pub fn reuse(target: &Path) -> Result<Self> {
+        let fresh = Self::staging_dir(target);
+        std::fs::create_dir_all(&fresh)
+            .with_context(|| format!("cannot create {}", fresh.display()))?;
+        Ok(Self {
+            dir: fresh,
+            target: target.to_path_buf(),
+        })
+    }
+
+    /// `DIR.partial` beside `DIR`.
+    pub fn staging_dir(target: &Path) -> PathBuf {
+        let mut name = target
+            .file_name()
+            .map(|n| n.to_os_string())
+            .unwrap_or_else(|| "out".into());
+        name.push(".partial");
+        target.with_file_name(name)
+    }
+
+    pub fn path(&self, file: &str) -> PathBuf {
+        self.dir.join(file)
+    }
+
+    /// Replaces the target folder by the staged one.
+    pub fn commit(self) -> Result<PathBuf> {
+        if self.target.exists() {
+            std::fs::remove_dir_all(&self.target)
+                .with_context(|| format!("cannot replace {}", self.target.display()))?;
+        }
+        std::fs::rename(&self.dir, &self.target)
+            .with_context(|| format!("cannot move results into {}", self.target.display()))?;
+        Ok(self.target)
+    }
+}
+
+/// The run summary, `summary.json`: stresses in MPa, moduli in GPa.
+#[derive(Debug, Serialize)]
+pub struct Summary {
+    pub scene: String,
+    pub seed: u64,
+    /// The test: "Ucs" or "Brazilian".
+    pub test: String,
+    /// Peak platen stress F/(W·t), MPa: the UCS of a compression test.
+    pub ucs_mpa: f64,
+    /// Brazilian tests only: 2·F_peak/(π·D·t), MPa.
+    pub tensile_strength_mpa: Option<f64>,
+    /// Biaxial tests only: the confining stress σ3 held on the side walls, MPa (ucs_mpa is then
+    /// the peak σ1).
+    pub confining_stress_mpa: Option<f64>,
+    pub young_gpa: f64,
+    pub young_secant_gpa: f64,
+    pub poisson: f64,
+    pub cis_mpa: Option<f64>,
+    pub cds_mpa: Option<f64>,
+    pub peak_strain: f64,
+    pub cracks_tensile: usize,
+    pub cracks_shear: usize,
+    pub cracks_joint_tensile: usize,
+    pub cracks_joint_shear: usize,
+    /// Share of all cracks that are joint-bond breaks.
+    pub joint_crack_fraction: f64,
+    /// Crack-orientation histogram, 12 bins of 15° from 0°, normalised.
+    pub crack_rose: Vec<f64>,
+    pub cracks_at_peak: usize,
+    pub ae_peak_stress_pre_peak_mpa: Option<f64>,
+    pub ae_peak_stress_overall_mpa: Option<f64>,
+    pub particles: usize,
+    pub bonds: usize,
+    pub joints: usize,
+    pub joint_contacts: usize,
+    pub joint_bonds: usize,
+    pub floaters_removed: usize,
+    pub porosity: f64,
+    pub width_m: f64,
+    pub height_m: f64,
+    pub steps: u64,
+    pub genesis_steps: u64,
+    pub timestep_s: f64,
+    pub critical_timestep_s: f64,
+    pub density_scaling: bool,
+    pub platen_imbalance_max: f64,
+    pub energy_ratio_max: f64,
+    pub stop: String,
+    pub warnings: Vec<String>,
+    pub wall_s: f64,
+    pub genesis_s: f64,
+    pub test_s: f64,
+    pub particle_steps_per_s: f64,
+    pub threads: usize,
+}
+
+pub fn summary(scene: &Scene, out: &JobOutcome, wall_s: f64) -> Summary {
+    let r = &out.results;
+    Summary {
+        scene: scene.name.clone(),
+        seed: scene.seed,
+        test: format!("{:?}", scene.loading.test),
+        ucs_mpa: r.ucs / MPA,
+        tensile_strength_mpa: (scene.loading.test == crate::scene::TestKind::Brazilian)
+            .then(|| brazilian_tensile_strength(r.ucs) / MPA),
+        confining_stress_mpa: (scene.loading.test == crate::scene::TestKind::Biaxial)
+            .then_some(scene.loading.confining_stress_mpa),
+        young_gpa: r.young_tangent / 1e9,
+        young_secant_gpa: r.young_secant / 1e9,
+        poisson: r.poisson,
+        cis_mpa: r.cis.map(|v| v / MPA),
+        cds_mpa: r.cds.map(|v| v / MPA),
+        peak_strain: r.peak_strain,
+        cracks_tensile: r.cracks_tensile,
+        cracks_shear: r.cracks_shear,
+        cracks_joint_tensile: r.cracks_joint_tensile,
+        cracks_joint_shear: r.cracks_joint_shear,
+        joint_crack_fraction: failure_pattern(out).joint_fraction(),
+        crack_rose: failure_pattern(out).rose(),
+        cracks_at_peak: r.cracks_at_peak,
+        ae_peak_stress_pre_peak_mpa: r.ae_peak_stress_pre_peak.map(|v| v / MPA),
+        ae_peak_stress_overall_mpa: r.ae_peak_stress_overall.map(|v| v / MPA),
+        particles: out.specimen.model.particles.len(),
+        bonds: out.specimen.bonds,
+        joints: out.specimen.model.joints.len(),
+        joint_contacts: out.specimen.model.joint_contacts.len(),
+        joint_bonds: out.specimen.joint_bonds,
+        floaters_removed: out.specimen.floaters_removed,
+        porosity: out.specimen.porosity,
+        width_m: out.specimen.width,
+        height_m: out.specimen.height,
+        steps: out.record.steps,
+        genesis_steps: out.specimen.genesis_steps,
+        timestep_s: out.dt,
+        critical_timestep_s: out.critical_dt,
+        density_scaling: false,
+        platen_imbalance_max: r.platen_imbalance_max,
+        energy_ratio_max: r.energy_ratio_max,
+        stop: format!("{:?}", out.record.stop),
+        warnings: out.warnings.clone(),
+        wall_s,
+        genesis_s: out.genesis_s,
+        test_s: out.test_s,
+        particle_steps_per_s: out.particle_steps_per_s,
+        threads: rayon::current_num_threads(),
+    }
+}
+
+pub fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<()> {
+    let text = serde_json::to_string_pretty(value)?;
+    std::fs::write(path, text + "\n").with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// `curve.csv`: step, time_s, strain_axial, strain_lateral, stress_mpa, cracks_tensile,
+/// cracks_shear, then the platen stresses and energies behind the quasi-static checks.
+pub fn write_curve(path: &Path, curve: &[CurveRow]) -> Result<()> {
+    let mut w =
+        csv::Writer::from_path(path).with_context(|| format!("cannot write {}", path.display()))?;
+    w.write_record([
+        "step",
+        "time_s",
+        "strain_axial",
+        "strain_lateral",
+        "stress_mpa",
+        "cracks_tensile",
+        "cracks_shear",
+        "cracks_joint_tensile",
+        "cracks_joint_shear",
+        "stress_top_mpa",
+        "stress_bottom_mpa",
+        "stress_lateral_mpa",
+        "kinetic_energy_j",
+        "strain_energy_j",
+    ])?;
+    for r in curve {
+        w.write_record([
+            r.step.to_string(),
+            format!("{:.9e}", r.time_s),
+            format!("{:.9e}", r.strain_axial),
+            format!("{:.9e}", r.strain_lateral),
+            format!("{:.6}", r.stress / MPA),
+            r.cracks_tensile.to_string(),
+            r.cracks_shear.to_string(),
+            r.cracks_joint_tensile.to_string(),
+            r.cracks_joint_shear.to_string(),
+            format!("{:.6}", r.stress_top / MPA),
+            format!("{:.6}", r.stress_bottom / MPA),
+            format!("{:.6}", r.stress_lateral / MPA),
+            format!("{:.6e}", r.kinetic_energy),
+            format!("{:.6e}", r.strain_energy),
+        ])?;
+    }
+    w.flush()?;
+    Ok(())
+}
+
+/// `cracks.csv`: step, x_m, y_m, kind, angle_deg, stress_mpa.
+pub fn write_cracks(path: &Path, cracks: &[Crack]) -> Result<()> {
+    let mut w =
+        csv::Writer::from_path(path).with_context(|| format!("cannot write {}", path.display()))?;
+    w.write_record(["step", "x_m", "y_m", "kind", "angle_deg", "stress_mpa"])?;
+    for c in cracks {
+        w.write_record([
+            c.step.to_string(),
+            format!("{:.9e}", c.pos.x),
+            format!("{:.9e}", c.pos.y),
+            c.kind.name().to_string(),
+            format!("{:.4}", c.angle_deg),
+            format!("{:.6}", c.stress / MPA),
+        ])?;
+    }
+    w.flush()?;
+    Ok(())
+}
+
+/// `ae_stress.csv`: AE events before the peak per 5 MPa of axial stress (the paper's Fig. 3b
+/// reads the AE rate against stress).
+pub fn write_ae_per_stress(path: &Path, out: &JobOutcome) -> Result<()> {
+    let mut w =
+        csv::Writer::from_path(path).with_context(|| format!("cannot write {}", path.display()))?;
+    w.write_record(["stress_from_mpa", "stress_to_mpa", "events"])?;
+    let bin = 5.0 * MPA;
+    for (lo, events) in
+        crate::lab_test::ae::rate_per_stress(&out.record.cracks, out.results.peak_step, bin)
+    {
+        w.write_record([
+            format!("{:.1}", lo / MPA),
+            format!("{:.1}", (lo + bin) / MPA),
+            events.to_string(),
+        ])?;
+    }
+    w.flush()?;
+    Ok(())
+}
+
+/// `ae.csv`: AE events per step window with the stress at the window's end.
+pub fn write_ae(path: &Path, out: &JobOutcome) -> Result<()> {
+    let mut w =
+        csv::Writer::from_path(path).with_context(|| format!("cannot write {}", path.display()))?;
+    w.write_record(["step_start", "step_end", "events", "stress_mpa", "pre_peak"])?;
+    for a in &out.results.ae_windows {
+        w.write_record([
+            a.step_start.to_string(),
+            a.step_end.to_string(),
+            a.events.to_string(),
+            format!("{:.6}", a.stress / MPA),
+            a.pre_peak.to_string(),
+        ])?;
+    }
+    w.flush()?;
+    Ok(())
+}
+
+/// One row of a sweep table, read back from a scenario's summary.json.
+#[derive(Debug, Clone)]
+pub struct SweepRow {
+    pub value: f64,
+    pub summary: serde_json::Value,
+}
+
+impl SweepRow {
+    pub fn get(&self, key: &str) -> f64 {
+        self.summary
+            .get(key)
+            .and_then(|v| v.as_f64())
+            .unwrap_or(f64::NAN)
+    }
+}
+
+const SWEEP_COLUMNS: [&str; 11] = [
+    "ucs_mpa",
+    "young_gpa",
+    "cis_mpa",
+    "cds_mpa",
+    "poisson",
+    "cracks_tensile",
+    "cracks_shear",
+    "cracks_joint_tensile",
+    "cracks_joint_shear",
+    "joint_crack_fraction",
+    "particles",
+];
+
+/// `sweep.csv`: scenario, the swept field, then the results of each scenario.
+pub fn write_sweep_table(
+    path: &Path,
+    field: &str,
+    scenarios: &[crate::studies::sweep::Scenario],
+    dir: &Path,
+) -> Result<Vec<SweepRow>> {
+    let mut rows = Vec::new();
+    for s in scenarios {
+        let file = dir.join(&s.name).join("summary.json");
+        let text = std::fs::read_to_string(&file)
+            .with_context(|| format!("cannot read {}", file.display()))?;
+        rows.push(SweepRow {
+            value: s.value,
+            summary: serde_json::from_str(&text)
+                .with_context(|| format!("{} is not valid JSON", file.display()))?,
+        });
+    }
+    let mut w =
+        csv::Writer::from_path(path).with_context(|| format!("cannot write {}", path.display()))?;
+    let mut header = vec!["scenario".to_string(), field.to_string()];
+    header.extend(SWEEP_COLUMNS.iter().map(|c| c.to_string()));
+    w.write_record(&header)?;
+    for (s, r) in scenarios.iter().zip(&rows) {
+        let mut rec = vec![s.name.clone(), format!("{}", s.value)];
+        rec.extend(SWEEP_COLUMNS.iter().map(|c| match r.summary.get(*c) {
+            Some(serde_json::Value::Number(n)) => n.to_string(),
+            _ => String::new(),
+        }));
+        w.write_record(&rec)?;
+    }
+    w.flush()?;
+    Ok(rows)
+}
+
+/// Reads a run folder's failure pattern back (cracks.csv, joints.csv, summary.json).
+pub fn read_pattern(run: &Path) -> Result<(FailurePattern, Vec<Joint>, f64)> {
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(run.join("summary.json"))?)?;
+    let num = |k: &str| summary.get(k).and_then(|v| v.as_f64()).unwrap_or(0.0);
+    let (w, h) = (num("width_m"), num("height_m"));
+    let mut cracks = Vec::new();
+    let mut r = csv::Reader::from_path(run.join("cracks.csv"))?;
+    for rec in r.records() {
+        let rec = rec?;
+        let kind = match &rec[3] {
+            "tensile" => CrackKind::Tensile,
+            "shear" => CrackKind::Shear,
+            "joint_tensile" => CrackKind::JointTensile,
+            _ => CrackKind::JointShear,
+        };
+        cracks.push(CrackMark {
+            pos: glam::DVec2::new(rec[1].parse()?, rec[2].parse()?),
+            angle_deg: rec[4].parse()?,
+            kind,
+        });
+    }
+    let mut joints = Vec::new();
+    let mut r = csv::Reader::from_path(run.join("joints.csv"))?;
+    for rec in r.records() {
+        let rec = rec?;
+        joints.push(Joint {
+            set: rec[0].parse()?,
+            a: glam::DVec2::new(rec[1].parse()?, rec[2].parse()?),
+            b: glam::DVec2::new(rec[3].parse()?, rec[4].parse()?),
+        });
+    }
+    // Genesis keeps the box at the origin, so the pattern's box is (0,0)–(w,h).
+    let pattern = FailurePattern {
+        lo: glam::DVec2::ZERO,
+        hi: glam::DVec2::new(w, h),
+        cracks,
+    };
+    let mark = 0.004 * w.max(h);
+    Ok((pattern, joints, mark))
+}
+
+/// `sweep.png` and `cracks_sheet.png` (crack maps side by side) of a finished sweep.
+/// The label of each scenario of a sweep, for sheets: "K = 0.05: UCS 20.1 MPa".
+pub fn sweep_labels(sweep: &crate::scene::SweepSpec, rows: &[SweepRow]) -> Vec<String> {
+    let label = sweep.label.clone().unwrap_or_else(|| sweep.field.clone());
+    // Panel titles are narrow: the label if it is short, else the field's own name.
+    let short = if label.chars().count() <= 12 {
+        label
+    } else {
+        sweep
+            .field
+            .rsplit('.')
+            .next()
+            .unwrap_or(&sweep.field)
+            .to_string()
+    };
+    rows.iter()
+        .map(|r| {
+            format!(
+                "{short} = {}: UCS {:.1} MPa",
+                (r.value * sweep.plot_scale * 1e4).round() / 1e4,
+                r.get("ucs_mpa")
+            )
+        })
+        .collect()
+}
+
+pub fn write_sweep_pictures(
+    dir: &Path,
+    base: &Scene,
+    sweep: &crate::scene::SweepSpec,
+    scenarios: &[crate::studies::sweep::Scenario],
+    rows: &[SweepRow],
+) -> Result<()> {
+    let x = |r: &SweepRow| r.value * sweep.plot_scale;
+    let reference = |name: &str| {
+        sweep
+            .reference
+            .iter()
+            .find(|(k, _, _)| k == name)
+            .map(|(_, lo, hi)| (*lo, *hi))
+    };
+    let series =
+        |key: &'static str, name: &'static str, unit: &'static str| crate::io::plot::SweepSeries {
+            name,
+            unit,
+            points: rows
+                .iter()
+                .map(|r| (x(r), r.get(key)))
+                .filter(|p| p.1.is_finite())
+                .collect(),
+            reference: reference(key),
+        };
+    let label = sweep.label.clone().unwrap_or_else(|| sweep.field.clone());
+    let titles = sweep_labels(sweep, rows);
+    crate::io::plot::sweep_png(
+        &dir.join("sweep.png"),
+        &format!("{}: UCS, CIS and E against {label}", base.name),
+        &label,
+        &[
+            series("ucs_mpa", "UCS", "MPa"),
+            series("cis_mpa", "CIS", "MPa"),
+            series("young_gpa", "E", "GPa"),
+        ],
+    )?;
+    let mut loaded = Vec::new();
+    for s in scenarios {
+        loaded.push((s, read_pattern(&dir.join(&s.name))?));
+    }
+    let views: Vec<crate::io::plot::PatternView> = loaded
+        .iter()
+        .zip(titles)
+        .map(
+            |((_, (pattern, joints, mark)), title)| crate::io::plot::PatternView {
+                pattern,
+                joints,
+                particles: None,
+                mark: *mark,
+                title,
+            },
+        )
+        .collect();
+    let columns = if views.len() > 10 {
+        views.len().div_ceil(2).min(10)
+    } else {
+        views.len()
+    };
+    crate::io::plot::contact_sheet(
+        &dir.join("cracks_sheet.png"),
+        &format!("{}: failure patterns (red/blue: matrix tensile/shear; orange/green: joint tensile/shear)", base.name),
+        &views,
+        columns,
+    )
+}

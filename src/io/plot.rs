@@ -1,0 +1,781 @@
+//! Pictures of a test: the stress–strain curve with the AE rate, and the crack map.
+//! PNG via plotters, with the DejaVu Sans font shipped in `assets/fonts` (no system fonts needed).
+
+use crate::dem::bonds::CrackKind;
+use crate::dem::joints::Joint;
+use crate::dem::particles::Body;
+use crate::lab_test::job::JobOutcome;
+use crate::lab_test::pattern::FailurePattern;
+use crate::scene::MPA;
+use anyhow::{anyhow, Result};
+use plotters::coord::types::RangedCoordf64;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::FontStyle;
+use std::path::Path;
+use std::sync::Once;
+
+pub static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+static REGISTER: Once = Once::new();
+
+pub(crate) fn register_font() {
+    REGISTER.call_once(|| {
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
+    });
+}
+
+type Chart<'a, 'b> =
+    ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// The series legend, boxed on a light background.
+fn legend<'a, 'b: 'a>(
+    chart: &mut Chart<'a, 'b>,
+    position: SeriesLabelPosition,
+    font: u32,
+) -> Result<()> {
+    chart
+        .configure_series_labels()
+        .position(position)
+        .background_style(WHITE.mix(0.88))
+        .border_style(BLACK)
+        .label_font(("sans-serif", font))
+        .draw()
+        .map_err(err)
+}
+
+pub(crate) fn err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
+    anyhow!("plotting failed: {e:?}")
+}
+
+/// Stress–strain (axial and lateral) with AE events per step window as bars on a second axis.
+/// `peak_label` names the peak stress line ("UCS", "peak σ1", …).
+pub fn curve_png(path: &Path, title: &str, peak_label: &str, out: &JobOutcome) -> Result<()> {
+    register_font();
+    let curve = &out.record.curve;
+    let r = &out.results;
+    let root = BitMapBackend::new(path, (1100, 700)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let max_stress = (r.ucs / MPA * 1.1).max(1.0);
+    let max_axial = curve.iter().map(|c| c.strain_axial).fold(1e-6, f64::max) * 100.0;
+    let min_lat = curve.iter().map(|c| c.strain_lateral).fold(0.0, f64::min) * 100.0;
+    let x_lo = (min_lat * 1.1).min(-0.05 * max_axial);
+    let x_hi = max_axial * 1.05;
+    let windows = &r.ae_windows;
+    let max_events = windows.iter().map(|w| w.events).max().unwrap_or(1).max(1) as f64;
+    let strain_of_step = |step: u64| {
+        let k = curve
+            .partition_point(|c| c.step < step)
+            .min(curve.len() - 1);
+        curve[k].strain_axial * 100.0
+    };
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 24))
+        .margin(16)
+        .x_label_area_size(50)
+        .y_label_area_size(70)
+        .right_y_label_area_size(70)
+        .build_cartesian_2d(x_lo..x_hi, 0.0..max_stress)
+        .map_err(err)?
+        .set_secondary_coord(x_lo..x_hi, 0.0..max_events * 1.15);
+    chart
+        .configure_mesh()
+        .x_desc("strain (%)  — lateral left of 0, axial right of 0; compression positive")
+        .y_desc("axial stress (MPa)")
+        .label_style(("sans-serif", 16))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(err)?;
+    chart
+        .configure_secondary_axes()
+        .y_desc("AE events per window (bond breaks)")
+        .label_style(("sans-serif", 16))
+        .draw()
+        .map_err(err)?;
+    let bar = RGBAColor(120, 120, 120, 0.45);
+    chart
+        .draw_secondary_series(windows.iter().filter(|w| w.events > 0).map(|w| {
+            let x0 = strain_of_step(w.step_start);
+            let x1 = strain_of_step(w.step_end).max(x0 + 1e-6);
+            Rectangle::new([(x0, 0.0), (x1, w.events as f64)], bar.filled())
+        }))
+        .map_err(err)?
+        .label(format!(
+            "AE events per {} steps",
+            windows
+                .first()
+                .map(|w| w.step_end - w.step_start)
+                .unwrap_or(0)
+        ))
+        .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 16, y + 6)], bar.filled()));
+    chart
+        .draw_series(LineSeries::new(
+            curve
+                .iter()
+                .map(|c| (c.strain_axial * 100.0, c.stress / MPA)),
+            BLACK.stroke_width(2),
+        ))
+        .map_err(err)?
+        .label("axial strain")
+        .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLACK.stroke_width(2)));
+    chart
+        .draw_series(LineSeries::new(
+            curve
+                .iter()
+                .map(|c| (c.strain_lateral * 100.0, c.stress / MPA)),
+            RGBColor(0, 130, 70).stroke_width(2),
+        ))
+        .map_err(err)?
+        .label("lateral strain")
+        .legend(|(x, y)| {
+            PathElement::new([(x, y), (x + 20, y)], RGBColor(0, 130, 70).stroke_width(2))
+        });
+    let mut marks = vec![(r.ucs / MPA, peak_label.to_string(), RED)];
+    if let Some(cis) = r.cis {
+        marks.push((cis / MPA, "CIS".into(), RGBColor(230, 140, 0)));
+    }
+    if let Some(cds) = r.cds {
+        marks.push((cds / MPA, "CDS".into(), RGBColor(140, 60, 180)));
+    }
+    // Labels of marks closer than 4 % of the axis are moved down one line so they stay legible.
+    marks.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let mut last_label = f64::INFINITY;
+    for (value, name, color) in marks {
+        let mut at = value;
+        if (last_label - at).abs() < 0.04 * max_stress {
+            at = last_label - 0.045 * max_stress;
+        }
+        last_label = at;
+        chart
+            .draw_series(std::iter::once(PathElement::new(
+                [(x_lo, value), (x_hi, value)],
+                color.stroke_width(1),
+            )))
+            .map_err(err)?;
+        chart
+            .draw_series(std::iter::once(Text::new(
+                format!("{name} {value:.1} MPa"),
+                (x_lo + 0.02 * (x_hi - x_lo), at),
+                ("sans-serif", 15).into_font().color(&color),
+            )))
+            .map_err(err)?;
+    }
+    legend(&mut chart, SeriesLabelPosition::LowerLeft, 15)?;
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+/// What a failure-pattern picture shows.
+pub struct PatternView<'a> {
+    pub pattern: &'a FailurePattern,
+    pub joints: &'a [Joint],
+    /// Particles drawn under the cracks (centres, radii), if any.
+    pub particles: Option<(&'a [Body], &'a [f64])>,
+    /// Half-length of a crack mark, m (about a mean radius).
+    pub mark: f64,
+    pub title: String,
+}
+
+/// Colour of each crack kind (see `palette::crack_rgb`).
+pub fn crack_colour(kind: CrackKind) -> RGBColor {
+    let [r, g, b] = crate::io::palette::crack_rgb(kind);
+    RGBColor(r, g, b)
+}
+
+fn draw_pattern(
+    area: &DrawingArea<BitMapBackend, Shift>,
+    view: &PatternView,
+    font: u32,
+) -> Result<()> {
+    let (lo, hi) = (view.pattern.lo, view.pattern.hi);
+    let (_, px_h) = area.dim_in_pixel();
+    let mut chart = ChartBuilder::on(area)
+        .caption(&view.title, ("sans-serif", font))
+        .margin(8)
+        .build_cartesian_2d(lo.x..hi.x, lo.y..hi.y)
+        .map_err(err)?;
+    let h = hi.y - lo.y;
+    let scale = px_h as f64 * 0.9 / h;
+    if let Some((bodies, radius)) = view.particles {
+        chart
+            .draw_series(bodies.iter().zip(radius).map(|(b, r)| {
+                let px = (*r * scale).max(1.0) as i32;
+                Circle::new((b.pos.x, b.pos.y), px, RGBColor(225, 225, 225).filled())
+            }))
+            .map_err(err)?;
+    }
+    chart
+        .draw_series(std::iter::once(PathElement::new(
+            [
+                (lo.x, lo.y),
+                (hi.x, lo.y),
+                (hi.x, hi.y),
+                (lo.x, hi.y),
+                (lo.x, lo.y),
+            ],
+            BLACK.stroke_width(1),
+        )))
+        .map_err(err)?;
+    chart
+        .draw_series(view.joints.iter().map(|j| {
+            PathElement::new(
+                [(j.a.x, j.a.y), (j.b.x, j.b.y)],
+                RGBColor(120, 160, 170).stroke_width(1),
+            )
+        }))
+        .map_err(err)?;
+    for kind in CrackKind::ALL {
+        let color = crack_colour(kind);
+        let count = view
+            .pattern
+            .cracks
+            .iter()
+            .filter(|c| c.kind == kind)
+            .count();
+        if count == 0 {
+            continue;
+        }
+        chart
+            .draw_series(
+                view.pattern
+                    .cracks
+                    .iter()
+                    .filter(|c| c.kind == kind)
+                    .map(|c| {
+                        let a = c.angle_deg.to_radians();
+                        let d = glam::DVec2::new(a.cos(), a.sin()) * view.mark;
+                        PathElement::new(
+                            [
+                                (c.pos.x - d.x, c.pos.y - d.y),
+                                (c.pos.x + d.x, c.pos.y + d.y),
+                            ],
+                            color.stroke_width(2),
+                        )
+                    }),
+            )
+            .map_err(err)?
+            .label(format!("{}: {count}", kind.name().replace('_', " ")))
+            .legend(move |(x, y)| PathElement::new([(x, y), (x + 18, y)], color.stroke_width(3)));
+    }
+    if !view.pattern.cracks.is_empty() {
+        legend(
+            &mut chart,
+            SeriesLabelPosition::UpperLeft,
+            font.saturating_sub(4).max(10),
+        )?;
+    }
+    Ok(())
+}
+
+/// One failure pattern as a PNG, 900 px high.
+pub fn cracks_png(path: &Path, view: &PatternView) -> Result<()> {
+    register_font();
+    let size = view.pattern.hi - view.pattern.lo;
+    let px_h = 900u32;
+    let px_w = ((px_h as f64 * size.x / size.y) as u32 + 40).max(320);
+    let root = BitMapBackend::new(path, (px_w, px_h + 60)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    draw_pattern(&root, view, 18)?;
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+/// Several failure patterns side by side with their labels, all at the same scale per panel (the
+/// paper's Fig. 6, 8, 13–15).
+pub fn contact_sheet(
+    path: &Path,
+    title: &str,
+    views: &[PatternView],
+    columns: usize,
+) -> Result<()> {
+    register_font();
+    let columns = columns.max(1).min(views.len().max(1));
+    let rows = views.len().div_ceil(columns).max(1);
+    let size = views
+        .first()
+        .map(|v| v.pattern.hi - v.pattern.lo)
+        .unwrap_or(glam::DVec2::ONE);
+    let panel_h = 520u32;
+    let panel_w = ((panel_h as f64 * size.x / size.y) as u32 + 30).max(260);
+    let root = BitMapBackend::new(path, (panel_w * columns as u32, panel_h * rows as u32 + 50))
+        .into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    // A title that fits the sheet's width (DejaVu Sans averages ~0.55 em per character).
+    let width = panel_w * columns as u32;
+    let font = ((width as f64 / (0.55 * title.chars().count() as f64)) as u32).clamp(10, 26);
+    let root = root.titled(title, ("sans-serif", font)).map_err(err)?;
+    let panels = root.split_evenly((rows, columns));
+    for (panel, view) in panels.iter().zip(views) {
+        draw_pattern(panel, view, 15)?;
+    }
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+/// One observable of a sweep against the swept value.
+pub struct SweepSeries<'a> {
+    pub name: &'a str,
+    pub unit: &'a str,
+    pub points: Vec<(f64, f64)>,
+    /// The paper's reported range, drawn as a band.
+    pub reference: Option<(f64, f64)>,
+}
+
+/// Stacked panels, one per observable, against the swept value.
+pub fn sweep_png(path: &Path, title: &str, x_label: &str, series: &[SweepSeries]) -> Result<()> {
+    register_font();
+    let root = BitMapBackend::new(path, (1000, 300 * series.len() as u32 + 60)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let root = root.titled(title, ("sans-serif", 24)).map_err(err)?;
+    let panels = root.split_evenly((series.len().max(1), 1));
+    let xs: Vec<f64> = series
+        .iter()
+        .flat_map(|s| s.points.iter().map(|p| p.0))
+        .collect();
+    let (x_lo, x_hi) = xs
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+            (a.min(x), b.max(x))
+        });
+    let pad = ((x_hi - x_lo) * 0.03).max(1e-9);
+    for (panel, s) in panels.iter().zip(series) {
+        let mut y_hi = s.points.iter().map(|p| p.1).fold(0.0, f64::max);
+        if let Some((_, hi)) = s.reference {
+            y_hi = y_hi.max(hi);
+        }
+        let y_hi = (y_hi * 1.15).max(1e-9);
+        let mut chart = ChartBuilder::on(panel)
+            .margin(10)
+            .x_label_area_size(40)
+            .y_label_area_size(70)
+            .build_cartesian_2d(x_lo - pad..x_hi + pad, 0.0..y_hi)
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .x_desc(x_label)
+            .y_desc(format!("{} ({})", s.name, s.unit))
+            .label_style(("sans-serif", 15))
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()
+            .map_err(err)?;
+        if let Some((lo, hi)) = s.reference {
+            let band = RGBAColor(230, 140, 0, 0.18);
+            chart
+                .draw_series(std::iter::once(Rectangle::new(
+                    [(x_lo - pad, lo), (x_hi + pad, hi)],
+                    band.filled(),
+                )))
+                .map_err(err)?
+                .label(format!("seed paper: {lo} – {hi} {}", s.unit))
+                .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 16, y + 6)], band.filled()));
+        }
+        chart
+            .draw_series(LineSeries::new(
+                s.points.iter().copied(),
+                BLACK.stroke_width(2),
+            ))
+            .map_err(err)?
+            .label(format!("rockdem {}", s.name))
+            .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLACK.stroke_width(2)));
+        chart
+            .draw_series(s.points.iter().map(|&p| Circle::new(p, 4, BLACK.filled())))
+            .map_err(err)?;
+        legend(&mut chart, SeriesLabelPosition::LowerRight, 14)?;
+    }
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+/// The colour of fracture set `k` (see `palette::set_rgb`).
+pub fn set_colour(k: usize) -> RGBColor {
+    let [r, g, b] = crate::io::palette::set_rgb(k);
+    RGBColor(r, g, b)
+}
+
+/// A fracture network picture: traces coloured by set over the domain (the paper's Fig. 10b).
+pub fn dfn_png(
+    path: &Path,
+    title: &str,
+    traces: &[Joint],
+    lo: glam::DVec2,
+    hi: glam::DVec2,
+    sets: usize,
+) -> Result<()> {
+    register_font();
+    let size = hi - lo;
+    let px = 1000u32;
+    let root = BitMapBackend::new(path, (px, (px as f64 * size.y / size.x) as u32 + 60))
+        .into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 20))
+        .margin(12)
+        .x_label_area_size(35)
+        .y_label_area_size(45)
+        .build_cartesian_2d(lo.x..hi.x, lo.y..hi.y)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .x_desc("x (m)")
+        .y_desc("y (m)")
+        .disable_mesh()
+        .label_style(("sans-serif", 14))
+        .draw()
+        .map_err(err)?;
+    for k in 0..sets {
+        let colour = set_colour(k);
+        let own: Vec<&Joint> = traces.iter().filter(|j| j.set as usize == k).collect();
+        chart
+            .draw_series(own.iter().map(|j| {
+                PathElement::new([(j.a.x, j.a.y), (j.b.x, j.b.y)], colour.stroke_width(2))
+            }))
+            .map_err(err)?
+            .label(format!("set {}: {} traces", k + 1, own.len()))
+            .legend(move |(x, y)| PathElement::new([(x, y), (x + 18, y)], colour.stroke_width(3)));
+    }
+    legend(&mut chart, SeriesLabelPosition::UpperLeft, 14)?;
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+/// Per set: a rose diagram of trace orientations (10° sectors over 0–180°, mirrored, petal
+/// radius ∝ count) and a histogram of trace lengths.
+pub fn dfn_statistics_png(
+    path: &Path,
+    title: &str,
+    dips: &[Vec<f64>],
+    lengths: &[Vec<f64>],
+) -> Result<()> {
+    register_font();
+    let sets = dips.len().max(1);
+    let root = BitMapBackend::new(path, (420 * sets as u32, 880)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let root = root.titled(title, ("sans-serif", 22)).map_err(err)?;
+    let rows = root.split_evenly((2, sets));
+    for k in 0..dips.len() {
+        let colour = set_colour(k);
+        // Rose diagram.
+        let sectors = 18;
+        let mut counts = vec![0usize; sectors];
+        for d in &dips[k] {
+            counts[((d.rem_euclid(180.0) / 180.0 * sectors as f64) as usize).min(sectors - 1)] += 1;
+        }
+        let max = counts.iter().copied().max().unwrap_or(1).max(1) as f64;
+        let mut chart = ChartBuilder::on(&rows[k])
+            .caption(
+                format!("set {}: orientations (rose)", k + 1),
+                ("sans-serif", 16),
+            )
+            .margin(10)
+            .build_cartesian_2d(-1.1..1.1, -1.1..1.1)
+            .map_err(err)?;
+        for ring in [0.5, 1.0] {
+            chart
+                .draw_series(std::iter::once(PathElement::new(
+                    (0..=72)
+                        .map(|i| {
+                            let a = i as f64 * 5f64.to_radians();
+                            (ring * a.cos(), ring * a.sin())
+                        })
+                        .collect::<Vec<_>>(),
+                    RGBColor(210, 210, 210).stroke_width(1),
+                )))
+                .map_err(err)?;
+        }
+        for (s, &c) in counts.iter().enumerate() {
+            let r = c as f64 / max;
+            for mirror in [0.0, 180.0] {
+                let a0 = (s as f64 * 180.0 / sectors as f64 + mirror).to_radians();
+                let a1 = ((s + 1) as f64 * 180.0 / sectors as f64 + mirror).to_radians();
+                let mut pts = vec![(0.0, 0.0)];
+                for i in 0..=6 {
+                    let a = a0 + (a1 - a0) * i as f64 / 6.0;
+                    pts.push((r * a.cos(), r * a.sin()));
+                }
+                chart
+                    .draw_series(std::iter::once(Polygon::new(pts, colour.mix(0.7).filled())))
+                    .map_err(err)?;
+            }
+        }
+        chart
+            .draw_series(std::iter::once(Text::new(
+                "0°",
+                (1.02, 0.02),
+                ("sans-serif", 13).into_font(),
+            )))
+            .map_err(err)?;
+        chart
+            .draw_series(std::iter::once(Text::new(
+                "90°",
+                (-0.08, 1.05),
+                ("sans-serif", 13).into_font(),
+            )))
+            .map_err(err)?;
+        // Length histogram.
+        let top = lengths[k].iter().copied().fold(0.0, f64::max).max(1e-6);
+        let bins = 20;
+        let mut h = vec![0usize; bins];
+        for l in &lengths[k] {
+            h[((l / top * bins as f64) as usize).min(bins - 1)] += 1;
+        }
+        let hmax = h.iter().copied().max().unwrap_or(1).max(1) as f64;
+        let mut chart = ChartBuilder::on(&rows[sets + k])
+            .caption(format!("set {}: trace lengths", k + 1), ("sans-serif", 16))
+            .margin(10)
+            .x_label_area_size(35)
+            .y_label_area_size(45)
+            .build_cartesian_2d(0.0..top, 0.0..hmax * 1.1)
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .x_desc("length (m)")
+            .y_desc("count")
+            .label_style(("sans-serif", 13))
+            .draw()
+            .map_err(err)?;
+        chart
+            .draw_series(h.iter().enumerate().map(|(b, &c)| {
+                let x0 = b as f64 * top / bins as f64;
+                Rectangle::new(
+                    [(x0, 0.0), (x0 + top / bins as f64, c as f64)],
+                    colour.mix(0.7).filled(),
+                )
+            }))
+            .map_err(err)?;
+    }
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+/// One property of the REV study: every sample (size, value, orientation index) and the mean ±
+/// sd per size, and the REV size found, if any.
+pub struct RevPanel<'a> {
+    pub name: &'a str,
+    pub unit: &'a str,
+    pub samples: Vec<(f64, f64, usize)>,
+    pub mean_sd: Vec<(f64, f64, f64)>,
+    pub rev_m: Option<f64>,
+}
+
+/// E, UCS and CIS against specimen size (the paper's Fig. 12): samples coloured by orientation,
+/// the mean with ±1 sd bars over orientations and realisations, and the REV marked.
+/// `x_desc` names the abscissa (specimen size in m for the study, particles for the resolution
+/// check).
+pub fn rev_png(
+    path: &Path,
+    title: &str,
+    x_desc: &str,
+    orientations: &[f64],
+    panels: &[RevPanel],
+) -> Result<()> {
+    register_font();
+    let root = BitMapBackend::new(path, (1000, 320 * panels.len() as u32 + 60)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let root = root.titled(title, ("sans-serif", 22)).map_err(err)?;
+    for (area, p) in root
+        .split_evenly((panels.len().max(1), 1))
+        .iter()
+        .zip(panels)
+    {
+        // Room on the right for the legend, clear of the largest abscissa's samples.
+        let x_hi = p.mean_sd.iter().map(|m| m.0).fold(0.0, f64::max) * 1.3 + 0.1;
+        let y_hi = p
+            .samples
+            .iter()
+            .map(|s| s.1)
+            .filter(|v| v.is_finite())
+            .fold(0.0, f64::max)
+            * 1.15
+            + 1e-9;
+        let mut chart = ChartBuilder::on(area)
+            .margin(10)
+            .x_label_area_size(40)
+            .y_label_area_size(70)
+            .build_cartesian_2d(0.0..x_hi, 0.0..y_hi)
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .x_desc(x_desc)
+            .y_desc(format!("{} ({})", p.name, p.unit))
+            .label_style(("sans-serif", 15))
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()
+            .map_err(err)?;
+        for (k, theta) in orientations.iter().enumerate() {
+            let c = set_colour(k);
+            chart
+                .draw_series(
+                    p.samples
+                        .iter()
+                        .filter(|s| s.2 == k && s.1.is_finite())
+                        .map(move |s| Circle::new((s.0, s.1), 3, c.filled())),
+                )
+                .map_err(err)?
+                .label(format!("θ = {theta}°"))
+                .legend(move |(x, y)| Circle::new((x + 8, y), 4, c.filled()));
+        }
+        chart
+            .draw_series(LineSeries::new(
+                p.mean_sd.iter().map(|m| (m.0, m.1)),
+                BLACK.stroke_width(2),
+            ))
+            .map_err(err)?
+            .label("mean ± sd")
+            .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLACK.stroke_width(2)));
+        chart
+            .draw_series(p.mean_sd.iter().filter(|m| m.2.is_finite()).map(|m| {
+                PathElement::new([(m.0, m.1 - m.2), (m.0, m.1 + m.2)], BLACK.stroke_width(1))
+            }))
+            .map_err(err)?;
+        if let Some(r) = p.rev_m {
+            let c = RGBColor(200, 30, 30);
+            chart
+                .draw_series(std::iter::once(PathElement::new(
+                    [(r, 0.0), (r, y_hi)],
+                    c.stroke_width(2),
+                )))
+                .map_err(err)?
+                .label(format!("REV {r} m"))
+                .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], c.stroke_width(2)));
+        }
+        legend(&mut chart, SeriesLabelPosition::UpperRight, 13)?;
+    }
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+/// Directional UCS as polar diagrams (the paper's Fig. 16), one per entry: the mean UCS over
+/// realisations at each specimen rotation θ, drawn at θ and θ + 180° (a specimen turned by a
+/// half turn is the same specimen), ±1 sd as radial bars, the principal (strongest) direction in
+/// red, and the max/min ratio. Every panel has the same radial scale, so sizes compare.
+pub fn polar_png(
+    path: &Path,
+    title: &str,
+    panels: &[(String, crate::studies::rev::DirectionalUcs)],
+) -> Result<()> {
+    register_font();
+    let n = panels.len().max(1) as u32;
+    let root = BitMapBackend::new(path, (560 * n, 640)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let root = root.titled(title, ("sans-serif", 22)).map_err(err)?;
+    let r_max = panels
+        .iter()
+        .flat_map(|(_, d)| d.by_orientation.iter().map(|b| b.1 + b.2.max(0.0)))
+        .filter(|v| v.is_finite())
+        .fold(1e-9, f64::max);
+    let step = nice_step(r_max / 4.0);
+    let rings = (r_max / step).ceil().max(1.0) as usize;
+    let r_top = step * rings as f64;
+    let red = RGBColor(200, 30, 30);
+    let grey = RGBColor(210, 210, 210);
+    for (area, (label, d)) in root
+        .split_evenly((1, panels.len().max(1)))
+        .iter()
+        .zip(panels)
+    {
+        let mut chart = ChartBuilder::on(area)
+            .margin(20)
+            .caption(label, ("sans-serif", 17))
+            .build_cartesian_2d(-1.2..1.2, -1.2..1.2)
+            .map_err(err)?;
+        let at = |theta_deg: f64, r: f64| {
+            let t = theta_deg.to_radians();
+            (r / r_top * t.cos(), r / r_top * t.sin())
+        };
+        for k in 1..=rings {
+            let r = step * k as f64;
+            chart
+                .draw_series(std::iter::once(PathElement::new(
+                    (0..=120).map(|i| at(i as f64 * 3.0, r)).collect::<Vec<_>>(),
+                    grey.stroke_width(1),
+                )))
+                .map_err(err)?;
+            chart
+                .draw_series(std::iter::once(Text::new(
+                    format!("{r:.0}"),
+                    at(97.0, r),
+                    ("sans-serif", 12)
+                        .into_font()
+                        .color(&RGBColor(120, 120, 120)),
+                )))
+                .map_err(err)?;
+        }
+        for k in 0..12 {
+            let t = 30.0 * k as f64;
+            chart
+                .draw_series(std::iter::once(PathElement::new(
+                    [(0.0, 0.0), at(t, r_top)],
+                    grey.stroke_width(1),
+                )))
+                .map_err(err)?;
+            let (x, y) = at(t, r_top * 1.09);
+            chart
+                .draw_series(std::iter::once(Text::new(
+                    format!("{t:.0}°"),
+                    (x - 0.05, y + 0.03),
+                    ("sans-serif", 13),
+                )))
+                .map_err(err)?;
+        }
+        let points: Vec<(f64, f64, f64)> = [0.0, 180.0]
+            .iter()
+            .flat_map(|half| d.by_orientation.iter().map(move |b| (b.0 + half, b.1, b.2)))
+            .collect();
+        let mut outline: Vec<(f64, f64)> = points.iter().map(|p| at(p.0, p.1)).collect();
+        if let Some(first) = outline.first().copied() {
+            outline.push(first);
+        }
+        let blue = RGBColor(40, 90, 170);
+        chart
+            .draw_series(std::iter::once(PathElement::new(
+                outline,
+                blue.stroke_width(2),
+            )))
+            .map_err(err)?;
+        chart
+            .draw_series(points.iter().filter(|p| p.2.is_finite()).map(|p| {
+                PathElement::new(
+                    [at(p.0, (p.1 - p.2).max(0.0)), at(p.0, p.1 + p.2)],
+                    blue.stroke_width(1),
+                )
+            }))
+            .map_err(err)?;
+        chart
+            .draw_series(
+                points
+                    .iter()
+                    .map(|p| Circle::new(at(p.0, p.1), 4, blue.filled())),
+            )
+            .map_err(err)?;
+        chart
+            .draw_series(std::iter::once(PathElement::new(
+                [
+                    at(d.principal_deg + 180.0, d.max_mpa),
+                    at(d.principal_deg, d.max_mpa),
+                ],
+                red.stroke_width(2),
+            )))
+            .map_err(err)?;
+        chart
+            .draw_series(std::iter::once(Text::new(
+                format!(
+                    "UCS {:.1}–{:.1} MPa, max/min {:.2}, principal θ = {:.0}°",
+                    d.min_mpa, d.max_mpa, d.ratio, d.principal_deg
+                ),
+                (-1.15, -1.12),
+                ("sans-serif", 14),
+            )))
+            .map_err(err)?;
+    }
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+/// 1, 2 or 5 times a power of ten, at least `x`.
+fn nice_step(x: f64) -> f64 {
+    let p = 10f64.powf(x.max(1e-12).log10().floor());
+    [1.0, 2.0, 5.0, 10.0]
+        .iter()
+        .map(|m| m * p)
+        .find(|&v| v >= x)
+        .unwrap_or(10.0 * p)
+}

@@ -1,0 +1,360 @@
+//! What a rock mechanic reads off a compression test: strength, moduli, damage thresholds, AE.
+//!
+//! Definitions (compression positive):
+//! - UCS: the peak axial stress.
+//! - E (tangent): least-squares slope of stress against axial strain over the pre-peak points
+//!   between 40 % and 60 % of UCS — the tangent at 50 % (ISRM). E (secant): σ/ε at the first point
+//!   where the stress reaches 50 % of UCS.
+//! - Poisson's ratio: −dε_lat/dε_ax over the same window as the tangent modulus.
+//! - Crack-initiation stress CIS (the seed paper's definition): the axial stress at which the
+//!   crack count reaches 10 % of the count at the peak.
+//! - Crack-damage stress CDS: the stress at the reversal of the (2D, area) volumetric strain
+//!   ε_v = ε_ax + ε_lat before the peak — where dilatancy takes over (Martin & Chandler 1994).
+//! - AE-rate peak: the stress at the end of the step window (1/50 of the steps to peak) with the
+//!   most events before the peak, and the same over the whole test.
+//! - Quasi-static checks, over pre-peak rows above 20 % of UCS: the largest
+//!   |σ_top − σ_bottom| / σ_mean, and the largest kinetic / strain energy.
+//!
+//! Also the average stress tensor of the particles in a region, σ = −(1/V) Σ_p Σ_c (x_c − x_p) ⊗ F_c
+//! (Love–Weber), the second, independent measure of stress that the platen stress is checked
+//! against.
+
+use crate::dem::bonds::CrackKind;
+use crate::dem::model::Model;
+use crate::lab_test::ae::{rate_per_window, AeWindow};
+use crate::lab_test::loading::{CurveRow, TestRecord};
+use glam::{DMat2, DVec2};
+use serde::{Deserialize, Serialize};
+
+/// The results of one compression test, SI units.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CompressionResults {
+    /// Peak stress, Pa.
+    pub ucs: f64,
+    pub peak_step: u64,
+    pub peak_strain: f64,
+    /// Tangent Young's modulus at 50 % UCS, Pa.
+    pub young_tangent: f64,
+    /// Secant Young's modulus at 50 % UCS, Pa.
+    pub young_secant: f64,
+    pub poisson: f64,
+    /// Crack-initiation stress, Pa (None without cracks before the peak).
+    pub cis: Option<f64>,
+    /// Crack-damage stress, Pa.
+    pub cds: Option<f64>,
+    pub cracks_tensile: usize,
+    pub cracks_shear: usize,
+    pub cracks_joint_tensile: usize,
+    pub cracks_joint_shear: usize,
+    pub cracks_at_peak: usize,
+    /// Stress at the pre-peak AE-rate maximum, Pa.
+    pub ae_peak_stress_pre_peak: Option<f64>,
+    /// Stress at the AE-rate maximum over the whole test, Pa.
+    pub ae_peak_stress_overall: Option<f64>,
+    pub ae_windows: Vec<AeWindow>,
+    pub platen_imbalance_max: f64,
+    pub energy_ratio_max: f64,
+}
+
+/// Stress at a step, interpolated in the recorded curve.
+pub fn stress_at_step(curve: &[CurveRow], step: u64) -> f64 {
+    match curve.binary_search_by_key(&step, |r| r.step) {
+        Ok(k) => curve[k].stress,
+        Err(0) => curve.first().map(|r| r.stress).unwrap_or(0.0),
+        Err(k) if k >= curve.len() => curve.last().map(|r| r.stress).unwrap_or(0.0),
+        Err(k) => {
+            let (a, b) = (&curve[k - 1], &curve[k]);
+            let f = (step - a.step) as f64 / (b.step - a.step) as f64;
+            a.stress + f * (b.stress - a.stress)
+        }
+    }
+}
+
+/// Least-squares slope of y on x (NaN for fewer than two distinct x).
+pub fn slope(points: &[(f64, f64)]) -> f64 {
+    let n = points.len() as f64;
+    let mx = points.iter().map(|p| p.0).sum::<f64>() / n;
+    let my = points.iter().map(|p| p.1).sum::<f64>() / n;
+    let sxy: f64 = points.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    let sxx: f64 = points.iter().map(|p| (p.0 - mx) * (p.0 - mx)).sum();
+    if sxx > 0.0 {
+        sxy / sxx
+    } else {
+        f64::NAN
+    }
+}
+
+/// Poisson's ratio −Δε_lat/Δε_ax while the deviatoric stress σ1 − σ3 (axial minus side-wall
+/// stress; the axial stress in an unconfined test) rises from `lo` to `hi` of its peak, by least
+/// squares over the pre-peak rows in that band. None with fewer than three rows in it.
+///
+/// Under confinement this speaks for what holds the lateral strain: a stiffness ratio acts at
+/// every stress, while open grain-boundary cracks, which σ3 holds shut, add lateral strain only
+/// once the deviatoric stress pulls them open again.
+pub fn poisson_in_deviator_band(curve: &[CurveRow], lo: f64, hi: f64) -> Option<f64> {
+    let q = |r: &CurveRow| r.stress - r.stress_lateral;
+    let peak_idx = (0..curve.len()).max_by(|&a, &b| q(&curve[a]).total_cmp(&q(&curve[b])))?;
+    let peak = q(&curve[peak_idx]);
+    if peak.is_nan() || peak <= 0.0 {
+        return None;
+    }
+    let band: Vec<(f64, f64)> = curve[..=peak_idx]
+        .iter()
+        .filter(|r| q(r) >= lo * peak && q(r) <= hi * peak)
+        .map(|r| (r.strain_axial, r.strain_lateral))
+        .collect();
+    if band.len() < 3 {
+        return None;
+    }
+    let nu = -slope(&band);
+    nu.is_finite().then_some(nu)
+}
+
+/// Reads the results off a test record.
+pub fn analyse(record: &TestRecord) -> CompressionResults {
+    let curve = &record.curve;
+    let (peak_idx, peak) = curve
+        .iter()
+        .enumerate()
+        .fold((0, f64::NEG_INFINITY), |best, (k, r)| {
+            if r.stress > best.1 {
+                (k, r.stress)
+            } else {
+                best
+            }
+        });
+    let ucs = peak.max(0.0);
+    let pre = &curve[..=peak_idx.min(curve.len().saturating_sub(1))];
+    let peak_row = pre.last().copied();
+    let peak_step = peak_row.map(|r| r.step).unwrap_or(0);
+
+    let mut window: Vec<&CurveRow> = pre
+        .iter()
+        .filter(|r| r.stress >= 0.4 * ucs && r.stress <= 0.6 * ucs)
+        .collect();
+    if window.len() < 3 {
+        // Too few rows in the band: take the three nearest to 50 %.
+        let mut by_distance: Vec<&CurveRow> = pre.iter().collect();
+        by_distance.sort_by(|a, b| {
+            (a.stress - 0.5 * ucs)
+                .abs()
+                .total_cmp(&(b.stress - 0.5 * ucs).abs())
+        });
+        window = by_distance.into_iter().take(3).collect();
+        window.sort_by_key(|r| r.step);
+    }
+    let young_tangent = slope(
+        &window
+            .iter()
+            .map(|r| (r.strain_axial, r.stress))
+            .collect::<Vec<_>>(),
+    );
+    let poisson = -slope(
+        &window
+            .iter()
+            .map(|r| (r.strain_axial, r.strain_lateral))
+            .collect::<Vec<_>>(),
+    );
+    let young_secant = pre
+        .iter()
+        .find(|r| r.stress >= 0.5 * ucs)
+        .map(|r| r.stress / r.strain_axial)
+        .unwrap_or(f64::NAN);
+
+    let cracks_at_peak = record.cracks.iter().filter(|c| c.step <= peak_step).count();
+    let cis = if cracks_at_peak > 0 {
+        let nth = (0.1 * cracks_at_peak as f64).ceil().max(1.0) as usize;
+        Some(record.cracks[nth - 1].stress)
+    } else {
+        None
+    };
+    let cds = pre
+        .iter()
+        .fold(None, |best: Option<&CurveRow>, r| match best {
+            Some(b) if b.strain_axial + b.strain_lateral >= r.strain_axial + r.strain_lateral => {
+                Some(b)
+            }
+            _ => Some(r),
+        })
+        .map(|r| r.stress);
+
+    let ae_window = (peak_step / 50).max(1);
+    let ae_windows = rate_per_window(&record.cracks, record.steps, ae_window, peak_step, |s| {
+        stress_at_step(curve, s)
+    });
+    let busiest = |pre_only: bool| {
+        ae_windows
+            .iter()
+            .filter(|w| !pre_only || w.pre_peak)
+            .fold(None, |best: Option<&AeWindow>, w| match best {
+                Some(b) if b.events >= w.events => Some(b),
+                _ if w.events > 0 => Some(w),
+                _ => best,
+            })
+            .map(|w| w.stress)
+    };
+    let ae_peak_stress_pre_peak = busiest(true);
+    let ae_peak_stress_overall = busiest(false);
+
+    let checked = pre.iter().filter(|r| r.stress >= 0.2 * ucs);
+    let mut platen_imbalance_max: f64 = 0.0;
+    let mut energy_ratio_max: f64 = 0.0;
+    for r in checked {
+        platen_imbalance_max =
+            platen_imbalance_max.max((r.stress_top - r.stress_bottom).abs() / r.stress);
+        if r.strain_energy > 0.0 {
+            energy_ratio_max = energy_ratio_max.max(r.kinetic_energy / r.strain_energy);
+        }
+    }
+
+    let count = |kind| record.cracks.iter().filter(|c| c.kind == kind).count();
+    CompressionResults {
+        ucs,
+        peak_step,
+        peak_strain: peak_row.map(|r| r.strain_axial).unwrap_or(0.0),
+        young_tangent,
+        young_secant,
+        poisson,
+        cis,
+        cds,
+        cracks_tensile: count(CrackKind::Tensile),
+        cracks_shear: count(CrackKind::Shear),
+        cracks_joint_tensile: count(CrackKind::JointTensile),
+        cracks_joint_shear: count(CrackKind::JointShear),
+        cracks_at_peak,
+        ae_peak_stress_pre_peak,
+        ae_peak_stress_overall,
+        ae_windows,
+        platen_imbalance_max,
+        energy_ratio_max,
+    }
+}
+
+impl CompressionResults {
+    /// Warnings a user must see: failed quasi-static checks.
+    pub fn warnings(&self, balance_tolerance: f64, energy_tolerance: f64) -> Vec<String> {
+        let mut w = Vec::new();
+        if self.platen_imbalance_max > balance_tolerance {
+            w.push(format!(
+                "quasi-static check failed: top and bottom platen stresses differ by up to {:.1} % before the peak (tolerance {:.1} %); lower loading.platen_velocity_m_s",
+                100.0 * self.platen_imbalance_max,
+                100.0 * balance_tolerance
+            ));
+        }
+        if self.energy_ratio_max > energy_tolerance {
+            w.push(format!(
+                "quasi-static check failed: kinetic/strain energy reached {:.3} before the peak (tolerance {:.3}); lower loading.platen_velocity_m_s",
+                self.energy_ratio_max, energy_tolerance
+            ));
+        }
+        w
+    }
+}
+
+/// Average stress tensor (compression positive, Pa) of the particles whose centres lie in the
+/// rectangle [lo, hi], from their contact forces (grains and walls).
+pub fn average_stress(model: &Model, lo: DVec2, hi: DVec2) -> DMat2 {
+    let p = &model.particles;
+    let inside = |i: usize| {
+        let x = p.body[i].pos;
+        x.x >= lo.x && x.x <= hi.x && x.y >= lo.y && x.y <= hi.y
+    };
+    let mut sum = DMat2::ZERO;
+    let mut add = |arm: DVec2, force: DVec2| {
+        // outer product arm ⊗ force: column j holds arm * force_j
+        sum += DMat2::from_cols(arm * force.x, arm * force.y);
+    };
+    for k in 0..model.contacts.len() {
+        let Some((g, fn_, fs)) = model.contact_forces(k) else {
+            continue;
+        };
+        let c = &model.contacts[k];
+        let (i, j) = (c.i as usize, c.j as usize);
+        let t = crate::dem::particles::perp(g.normal);
+        let on_j = g.normal * fn_ + t * fs;
+        if inside(i) {
+            add(g.normal * g.arm_i, -on_j);
+        }
+        if inside(j) {
+            add(-g.normal * g.arm_j, on_j);
+        }
+    }
+    for c in &model.joint_contacts {
+        let (fn_, fs) = c.transmitted();
+        if fn_ == 0.0 && fs == 0.0 {
+            continue;
+        }
+        let (i, j) = (c.i as usize, c.j as usize);
+        let Some(g) = crate::dem::contacts::Geometry::of(
+            p.body[i].pos,
+            p.radius[i],
+            p.body[j].pos,
+            p.radius[j],
+        ) else {
+            continue;
+        };
+        let on_j = c.normal * fn_ + crate::dem::particles::perp(c.normal) * fs;
+        if inside(i) {
+            add(g.normal * g.arm_i, -on_j);
+        }
+        if inside(j) {
+            add(-g.normal * g.arm_j, on_j);
+        }
+    }
+    for (slot, w) in model.walls.iter().enumerate() {
+        for i in 0..p.len() {
+            let d = w.distance(p.body[i].pos);
+            if inside(i) && d < p.radius[i] {
+                let fn_ = w.law.kn * (p.radius[i] - d);
+                let force = w.normal * fn_
+                    + crate::dem::particles::perp(w.normal) * model.wall_shear[i][slot];
+                add(-w.normal * d, force);
+            }
+        }
+    }
+    let volume = (hi.x - lo.x) * (hi.y - lo.y) * p.thickness;
+    -sum * (1.0 / volume)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(strain_axial: f64, strain_lateral: f64, stress: f64, stress_lateral: f64) -> CurveRow {
+        CurveRow {
+            step: 0,
+            time_s: 0.0,
+            strain_axial,
+            strain_lateral,
+            stress,
+            stress_top: stress,
+            stress_bottom: stress,
+            stress_lateral,
+            cracks_tensile: 0,
+            cracks_shear: 0,
+            cracks_joint_tensile: 0,
+            cracks_joint_shear: 0,
+            kinetic_energy: 0.0,
+            strain_energy: 0.0,
+        }
+    }
+
+    /// A confined curve whose lateral strain follows ν = 0.2 below 30 % of the peak deviator
+    /// and 0.5 above it: the band 10–30 % reads 0.2 exactly (the relation is linear there), and
+    /// the σ3 held on the side walls is taken off the axial stress before the band is chosen.
+    #[test]
+    fn the_deviator_band_reads_the_poisson_ratio_of_its_own_stage() {
+        let s3 = 10e6;
+        let curve: Vec<CurveRow> = (0..=100)
+            .map(|k| {
+                let e = k as f64 * 1e-4;
+                let q = 1e10 * e * (1.0 - 0.5 * e / 1e-2); // peak at e = 0.01
+                let lateral = if q <= 0.3 * 5e7 { -0.2 * e } else { -0.5 * e };
+                row(e, lateral, s3 + q, s3)
+            })
+            .collect();
+        let nu = poisson_in_deviator_band(&curve, 0.1, 0.3).unwrap();
+        assert!((nu - 0.2).abs() < 1e-9, "{nu}");
+        assert!(poisson_in_deviator_band(&curve[..2], 0.1, 0.3).is_none());
+    }
+}

@@ -1,0 +1,10 @@
+//! The virtual laboratory: a specimen built from a scene (with its fracture network), loaded in a UCS, Brazilian or biaxial test, and what is read off it.
+
+pub mod ae;
+pub mod dfn;
+pub mod job;
+pub mod loading;
+pub mod measurement;
+pub mod pattern;
+pub mod snapshot;
+pub mod specimen;

@@ -1,0 +1,643 @@
+//! Specimen genesis: a bonded disk assembly of the scene's size and porosity, PFC style.
+//!
+//! The procedure (after Potyondy & Cundall 2004), all of it deterministic from the scene seed:
+//! 1. Radii uniform in [Rmin, Rmax] are drawn until their area fills (1 − n) of the box, then
+//!    scaled (by a factor within 1e-3 of one) so the 2D porosity n is met exactly.
+//! 2. The disks are placed uniformly at random in a box of four frictionless walls at 60 % of
+//!    their radius, and grown to full size in five stages, cycling between stages until the
+//!    kinetic energy is small (with a cap that grows with the specimen's size in grains). Grain
+//!    friction is zero during genesis so the packing does not lock up loose.
+//! 3. The small isotropic stress σ0 (0.1 MPa by default) is installed by scaling all radii
+//!    uniformly with the walls fixed, which releases most of the stress the expansion locked in;
+//!    then the wall servo holds σ0 on all four walls while the assembly comes to rest. The final
+//!    size and porosity are reported.
+//! 4. Floaters (fewer than three contacts, walls included) are removed, and the particles are
+//!    renumbered in cell order so the contact loop walks memory in order. Joints (a layered set,
+//!    DFN traces cut at the specimen's size and rotation) are laid in: contacts across them become
+//!    smooth-joint contacts.
+//! 5. Contact bonds are installed on every touching pair, strengths drawn per bond (joint
+//!    contacts are bonded with the joint strengths, if any); the material's stiffness, grain and
+//!    platen friction take their values (a Brazilian disc's platens, the jaws, take
+//!    `loading.jaw_friction`); the side walls are removed and the specimen is settled between
+//!    the fixed platens, and a platen left clear of it is brought to touch it (seating).
+
+use crate::dem::bonds::{bond_section, ContactBond, StrengthDistribution};
+use crate::dem::contacts::{series, LinearLaw};
+use crate::dem::joints::{layered, JointLaw};
+use crate::dem::model::{Model, MAX_WALLS};
+use crate::dem::particles::Particles;
+use crate::dem::solver::{Solver, TimeStep};
+use crate::dem::walls::{Servo, Wall, WallRole};
+use crate::lab_test::loading::hold_walls;
+use crate::lab_test::measurement::average_stress;
+use crate::scene::{JointsSpec, Material, Scene, TestKind, MPA};
+use glam::DVec2;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+/// A bonded specimen standing between two platens, ready to be loaded.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Specimen {
+    pub model: Model,
+    /// Width at the end of genesis (side-wall separation), m.
+    pub width: f64,
+    /// Height at the end of genesis (platen separation), m.
+    pub height: f64,
+    /// Particles along the left edge in the middle half of the height (lateral-strain gauge).
+    pub left_gauge: Vec<u32>,
+    /// Particles along the right edge in the middle half of the height.
+    pub right_gauge: Vec<u32>,
+    /// Porosity 1 − Σ πR² / (width·height) at the end of genesis.
+    pub porosity: f64,
+    /// Particles removed as floaters.
+    pub floaters_removed: usize,
+    /// Contact bonds installed in the rock matrix.
+    pub bonds: usize,
+    /// Joint contacts bonded.
+    pub joint_bonds: usize,
+    /// Steps spent in genesis.
+    pub genesis_steps: u64,
+}
+
+/// Where genesis is, for a progress display.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum GenesisStage {
+    Expanding { stage: usize, of: usize },
+    Servo { step: u64 },
+    Settling,
+}
+
+const EXPANSION_STAGES: usize = 5;
+const STEPS_PER_STAGE: u64 = 2000;
+const STEPS_PER_STAGE_PER_DIAMETER: f64 = 14.0;
+const EXPANSION_ENERGY_RATIO: f64 = 1e-2;
+const SETTLED_ENERGY_RATIO: f64 = 1e-3;
+const MAX_RADIUS_CHANGE: f64 = 0.0025;
+const INITIAL_RADIUS_FACTOR: f64 = 0.6;
+const SERVO_TOLERANCE: f64 = 0.25;
+const RADIUS_ITERATIONS: usize = 25;
+const STEPS_PER_RADIUS_ITERATION: u64 = 3000;
+const STEPS_PER_ITERATION_PER_DIAMETER: f64 = 21.0;
+const SERVO_HOLD_STEPS: u64 = 1_000;
+const SETTLE_STEPS: u64 = 1_000;
+
+/// The solver a scene asks for.
+pub fn solver_for(scene: &Scene) -> Solver {
+    let rule = match scene.solver.fixed_timestep_s {
+        Some(dt) => TimeStep::Fixed(dt),
+        None => TimeStep::Auto {
+            safety: scene.solver.timestep_safety,
+        },
+    };
+    Solver::new(scene.solver.skin_over_r_min * scene.specimen.r_min_m, rule)
+}
+
+/// Builds the specimen a scene describes.
+pub fn build(scene: &Scene, progress: &mut dyn FnMut(GenesisStage)) -> (Specimen, Solver) {
+    let spec = &scene.specimen;
+    let mat = &scene.material;
+    let mut rng = ChaCha8Rng::seed_from_u64(scene.seed);
+    let (w, h) = (spec.width_m, spec.height_m);
+    let r_min = spec.r_min_m;
+    let r_max = r_min * spec.r_max_over_r_min;
+
+    let target_area = (1.0 - spec.porosity) * w * h;
+    let mut radii = Vec::new();
+    let mut area = 0.0;
+    loop {
+        let r = if r_max > r_min {
+            rng.random_range(r_min..r_max)
+        } else {
+            r_min
+        };
+        let a = std::f64::consts::PI * r * r;
+        if area + a > target_area {
+            break;
+        }
+        area += a;
+        radii.push(r);
+    }
+    let scale = (target_area / area).sqrt();
+
+    let mut particles = Particles::new(spec.thickness_m, mat.density_kg_m3);
+    for &r in &radii {
+        let r0 = r * scale * INITIAL_RADIUS_FACTOR;
+        let x = rng.random_range(r0..w - r0);
+        let y = rng.random_range(r0..h - r0);
+        particles.push(DVec2::new(x, y), r0);
+    }
+    let final_radius: Vec<f64> = radii.iter().map(|r| r * scale).collect();
+
+    // Genesis runs with the genesis stiffness (the material's unless the scene fixes another);
+    // the material's stiffness is switched in once the bonds are installed.
+    let genesis_kn = spec.genesis_kn_n_per_m.unwrap_or(mat.particle_kn_n_per_m);
+    let stiffness_scale = genesis_kn / mat.particle_kn_n_per_m;
+    let grain_law =
+        LinearLaw::between_equal_particles(genesis_kn, genesis_kn / mat.kn_over_ks, 0.0);
+    let wall_law_of = |scale: f64| LinearLaw {
+        kn: series(mat.particle_kn_n_per_m, mat.wall_kn()) * scale,
+        ks: series(mat.particle_ks(), mat.wall_ks()) * scale,
+        friction: 0.0,
+        rolling: 0.0,
+    };
+    let wall_law = wall_law_of(stiffness_scale);
+    let mut model = Model::new(particles, grain_law, scene.solver.local_damping);
+    model.walls = vec![
+        Wall::new(WallRole::BottomPlaten, DVec2::new(0.0, 0.0), wall_law),
+        Wall::new(WallRole::TopPlaten, DVec2::new(0.0, h), wall_law),
+        Wall::new(WallRole::Left, DVec2::new(0.0, 0.0), wall_law),
+        Wall::new(WallRole::Right, DVec2::new(w, 0.0), wall_law),
+    ];
+    let mut solver = solver_for(scene);
+    // Settling takes longer the more grains a stress wave must cross: the step caps grow with
+    // the specimen's size in mean diameters (137 for the default specimen).
+    let across = w.max(h) / (r_min + r_max);
+    let stage_steps = STEPS_PER_STAGE.max((STEPS_PER_STAGE_PER_DIAMETER * across) as u64);
+    let iteration_steps =
+        STEPS_PER_RADIUS_ITERATION.max((STEPS_PER_ITERATION_PER_DIAMETER * across) as u64);
+
+    for stage in 1..=EXPANSION_STAGES {
+        progress(GenesisStage::Expanding {
+            stage,
+            of: EXPANSION_STAGES,
+        });
+        let f = INITIAL_RADIUS_FACTOR
+            + (1.0 - INITIAL_RADIUS_FACTOR) * stage as f64 / EXPANSION_STAGES as f64;
+        for (i, r) in final_radius.iter().enumerate() {
+            model.particles.set_radius(i, r * f);
+        }
+        solver.invalidate();
+        settle(&mut model, &mut solver, EXPANSION_ENERGY_RATIO, stage_steps);
+    }
+
+    let sigma0 = spec.isotropic_stress_mpa * MPA;
+    install_isotropic_stress(
+        &mut model,
+        &mut solver,
+        sigma0,
+        r_min,
+        iteration_steps,
+        progress,
+    );
+
+    // A Brazilian disc is cut from the square packing: particles whose centres lie outside the
+    // inscribed circle go first, then the floaters (so the cut edge is cleaned too).
+    let disc_centre = DVec2::new(0.5 * w, 0.5 * h);
+    let disc_radius = 0.5 * w.min(h);
+    let inside_disc = |p: DVec2| match scene.loading.test {
+        TestKind::Brazilian => (p - disc_centre).length() <= disc_radius,
+        TestKind::Ucs | TestKind::Biaxial => true,
+    };
+    let cut: Vec<usize> = (0..model.particles.len())
+        .filter(|&i| inside_disc(model.particles.body[i].pos))
+        .collect();
+    if cut.len() < model.particles.len() {
+        model.particles.reorder(&cut);
+        model.contacts.clear();
+        model.wall_shear = vec![[0.0; MAX_WALLS]; model.particles.len()];
+        solver.invalidate();
+        solver.prepare(&mut model);
+    }
+    // Floaters out, particles renumbered in cell order.
+    let coordination = model.coordination();
+    let keep: Vec<bool> = coordination
+        .iter()
+        .map(|&c| c >= spec.min_contacts)
+        .collect();
+    let floaters_removed = keep.iter().filter(|k| !**k).count();
+    let kept: Vec<usize> = (0..keep.len()).filter(|&i| keep[i]).collect();
+    let order = cell_order(&model, &kept, 2.0 * r_max);
+    model.particles.reorder(&order);
+    model.contacts.clear();
+    model.wall_shear = vec![[0.0; MAX_WALLS]; model.particles.len()];
+    if let Some(layer) = &scene.joints.layered {
+        let (lo, hi) = box_corners(&model);
+        model.joints = layered(
+            lo,
+            hi,
+            layer.angle_deg.to_radians(),
+            layer.spacing_m,
+            layer.offset_m,
+        );
+    }
+    if let Some(d) = scene.dfn.as_ref().filter(|d| d.import) {
+        let (lo, hi) = box_corners(&model);
+        let domain = DVec2::new(d.domain_m.0, d.domain_m.1);
+        let mut dfn_rng = ChaCha8Rng::seed_from_u64(crate::scene::DfnSpec::seed(scene.seed));
+        let net = crate::lab_test::dfn::generate(&d.sets, DVec2::ZERO, domain, &mut dfn_rng);
+        let cut = net.specimen_joints(0.5 * domain, hi - lo, d.specimen_rotation_deg.to_radians());
+        model.joints.extend(cut.into_iter().map(|mut j| {
+            j.a += lo;
+            j.b += lo;
+            j
+        }));
+    }
+    if !model.joints.is_empty() {
+        model.joint_law = Some(joint_law(&scene.joints, mat));
+    }
+    solver.invalidate();
+    solver.prepare(&mut model);
+
+    // Bonds, then the material's friction.
+    let distribution = |mean: f64, sd: f64| match scene.effects.weibull_modulus {
+        Some(m) => StrengthDistribution::weibull(mean * MPA, m),
+        None => StrengthDistribution::new(mean * MPA, sd * MPA),
+    };
+    let normal = distribution(mat.bond_normal_mean_mpa, mat.bond_normal_sd_mpa);
+    let shear = distribution(mat.bond_shear_mean_mpa, mat.bond_shear_sd_mpa);
+    let thickness = spec.thickness_m;
+    let radius = model.particles.radius.clone();
+    let mut bonds = model.bond_touching_pairs(|i, j| {
+        let section = bond_section(radius[i], radius[j], thickness);
+        ContactBond {
+            normal_strength_n: normal.sample(&mut rng) * section,
+            shear_strength_n: shear.sample(&mut rng) * section,
+        }
+    });
+    // The effects draw from streams of their own, so switching one on leaves the packing and
+    // every other bond's strength as they were.
+    if let Some(c) = &scene.effects.clusters {
+        let mut crng = ChaCha8Rng::seed_from_u64(scene.seed ^ 0xC1u64.rotate_left(40));
+        strengthen_clusters(
+            &mut model,
+            c.radius_over_r_min * r_min,
+            c.strength_factor,
+            &mut crng,
+        );
+    }
+    if let Some(m) = &scene.effects.microcracks {
+        let mut mrng = ChaCha8Rng::seed_from_u64(scene.seed ^ 0x3Cu64.rotate_left(48));
+        bonds -= open_microcracks(&mut model, m.fraction, m.closure_strain, &mut mrng);
+    }
+    let joint_bonds = model
+        .joint_law
+        .is_some_and(|l| l.tensile_strength > 0.0 || l.cohesion > 0.0);
+    let mut joints_bonded = 0;
+    if joint_bonds {
+        let p = &model.particles;
+        for c in &mut model.joint_contacts {
+            let (i, j) = (c.i as usize, c.j as usize);
+            let touching = crate::dem::contacts::Geometry::of(
+                p.body[i].pos,
+                p.radius[i],
+                p.body[j].pos,
+                p.radius[j],
+            )
+            .is_some_and(|g| g.overlap >= 0.0);
+            if touching {
+                c.bonded = true;
+                joints_bonded += 1;
+            }
+        }
+    }
+    model.law = LinearLaw {
+        rolling: scene.effects.rolling_resistance.unwrap_or(0.0),
+        ..LinearLaw::between_equal_particles(
+            mat.particle_kn_n_per_m,
+            mat.particle_ks(),
+            mat.friction,
+        )
+    };
+    for wall in &mut model.walls {
+        wall.law = wall_law_of(1.0);
+    }
+
+    let (corner_lo, corner_hi) = box_corners(&model);
+    let (left, bottom) = (corner_lo.x, corner_lo.y);
+    let (right, top) = (corner_hi.x, corner_hi.y);
+    let width = right - left;
+    let height = top - bottom;
+    let porosity = 1.0 - model.particles.solid_area() / (width * height);
+    let (mut left_gauge, mut right_gauge) = (Vec::new(), Vec::new());
+    for (i, b) in model.particles.body.iter().enumerate() {
+        let mid = (b.pos.y - bottom - 0.5 * height).abs() < 0.25 * height;
+        if mid && b.pos.x - left < 2.0 * r_max {
+            left_gauge.push(i as u32);
+        }
+        if mid && right - b.pos.x < 2.0 * r_max {
+            right_gauge.push(i as u32);
+        }
+    }
+
+    progress(GenesisStage::Settling);
+    if scene.loading.test == TestKind::Biaxial {
+        // The side walls stay as the confinement, frictionless, their shear history cleared.
+        for h in &mut model.wall_shear {
+            *h = [0.0; MAX_WALLS];
+        }
+    } else {
+        model.remove_walls(&[WallRole::Left, WallRole::Right]);
+    }
+    let platen_friction = match scene.loading.test {
+        TestKind::Brazilian => scene.loading.jaw_friction,
+        TestKind::Ucs | TestKind::Biaxial => mat.platen_friction,
+    };
+    for wall in &mut model.walls {
+        wall.vel = DVec2::ZERO;
+        wall.law.friction = match wall.role {
+            WallRole::BottomPlaten | WallRole::TopPlaten => platen_friction,
+            WallRole::Left | WallRole::Right => 0.0,
+        };
+    }
+    solver.invalidate();
+    for _ in 0..SETTLE_STEPS {
+        solver.step(&mut model);
+    }
+    if seat_platens(&mut model) {
+        solver.invalidate();
+    }
+
+    let genesis_steps = model.step;
+    model.step = 0;
+    model.time = 0.0;
+    (
+        Specimen {
+            model,
+            width,
+            height,
+            left_gauge,
+            right_gauge,
+            porosity,
+            floaters_removed,
+            bonds,
+            joint_bonds: joints_bonded,
+            genesis_steps,
+        },
+        solver,
+    )
+}
+
+/// Groups the disks into clusters and multiplies the strengths of the bonds inside a cluster by
+/// `factor`. Disks are visited in a random order; each disk not yet in a cluster seeds one and
+/// takes every free disk whose centre lies within `radius` of its own. Returns the clusters.
+pub fn strengthen_clusters(
+    model: &mut Model,
+    radius: f64,
+    factor: f64,
+    rng: &mut impl Rng,
+) -> usize {
+    use rand::seq::SliceRandom;
+    let p = &model.particles;
+    let n = p.len();
+    let mut order: Vec<usize> = (0..n).collect();
+    order.shuffle(rng);
+    let pairs = crate::dem::solver::find_pairs(&p.body, &p.radius, radius);
+    let mut near: Vec<Vec<u32>> = vec![Vec::new(); n];
+    for &(i, j) in &pairs {
+        near[i as usize].push(j);
+        near[j as usize].push(i);
+    }
+    let mut cluster = vec![u32::MAX; n];
+    let mut count = 0u32;
+    for &s in &order {
+        if cluster[s] != u32::MAX {
+            continue;
+        }
+        cluster[s] = count;
+        for &j in &near[s] {
+            let j = j as usize;
+            if cluster[j] == u32::MAX && p.body[j].pos.distance(p.body[s].pos) <= radius {
+                cluster[j] = count;
+            }
+        }
+        count += 1;
+    }
+    for c in &mut model.contacts {
+        if cluster[c.i as usize] == cluster[c.j as usize] {
+            if let Some(b) = c.bond.as_mut() {
+                b.normal_strength_n *= factor;
+                b.shear_strength_n *= factor;
+            }
+        }
+    }
+    count as usize
+}
+
+/// Turns a random `fraction` of the bonded grain contacts into open microcracks: the bond is
+/// removed and the contact given a gap of its present overlap plus closure_strain·(R1 + R2), so
+/// it carries nothing until the faces have closed by that much. Returns the cracks made.
+pub fn open_microcracks(
+    model: &mut Model,
+    fraction: f64,
+    closure_strain: f64,
+    rng: &mut impl Rng,
+) -> usize {
+    let mut made = 0;
+    for k in 0..model.contacts.len() {
+        if model.contacts[k].bond.is_none() || rng.random::<f64>() >= fraction {
+            continue;
+        }
+        let overlap = model.geometry(k).map(|g| g.overlap.max(0.0)).unwrap_or(0.0);
+        let c = &mut model.contacts[k];
+        let (ri, rj) = (
+            model.particles.radius[c.i as usize],
+            model.particles.radius[c.j as usize],
+        );
+        c.bond = None;
+        c.gap = overlap + closure_strain * (ri + rj);
+        made += 1;
+    }
+    made
+}
+
+/// Brings the packing to the isotropic stress `sigma0` by scaling all radii uniformly with the
+/// walls fixed (Potyondy & Cundall's procedure), then holds it there with the wall servo while the
+/// assembly settles. Returns the steps taken.
+///
+/// The radius factor is found by Newton steps on the mean stress σ(f): if every radius is scaled
+/// by f, each touching contact's overlap grows by (Ri + Rj)·Δf ≈ d·Δf, so
+/// dσ/df ≈ Σ kn·d² / (2·A·t) over touching contacts (walls: kn·R²/(A·t) each).
+fn install_isotropic_stress(
+    model: &mut Model,
+    solver: &mut Solver,
+    sigma0: f64,
+    r_min: f64,
+    iteration_steps: u64,
+    progress: &mut dyn FnMut(GenesisStage),
+) {
+    let t = model.particles.thickness;
+    let box_of = box_corners;
+    let tolerance = SERVO_TOLERANCE * sigma0.max(1.0);
+    let mut last: Option<(f64, f64)> = None; // (cumulative radius factor, mean stress)
+    let mut factor = 1.0;
+    for iteration in 0..RADIUS_ITERATIONS {
+        progress(GenesisStage::Servo { step: model.step });
+        settle(model, solver, SETTLED_ENERGY_RATIO, iteration_steps);
+        let (lo, hi) = box_of(model);
+        let area = (hi.x - lo.x) * (hi.y - lo.y);
+        let stress = average_stress(model, lo, hi);
+        let mean = 0.5 * (stress.x_axis.x + stress.y_axis.y);
+        if iteration > 0 && (mean - sigma0).abs() <= tolerance {
+            break;
+        }
+        let mut stiffness = 0.0;
+        for k in 0..model.contacts.len() {
+            if let Some(g) = model.geometry(k).filter(|g| g.overlap > 0.0) {
+                let d = g.arm_i + g.arm_j;
+                stiffness += model.law.kn * d * d;
+            }
+        }
+        stiffness /= 2.0 * area * t;
+        for w in &model.walls {
+            for i in 0..model.particles.len() {
+                let r = model.particles.radius[i];
+                if w.distance(model.particles.body[i].pos) < r {
+                    stiffness += w.law.kn * r * r / (area * t);
+                }
+            }
+        }
+        if stiffness <= 0.0 {
+            break;
+        }
+        // Contacts open and the packing rearranges as the radii shrink, so the response is softer
+        // than the contact estimate; the secant of the last two iterations (with a 25 % margin
+        // against overshooting into an unjammed packing) says by how much.
+        if let Some((f_prev, s_prev)) = last {
+            let secant = (mean - s_prev) / (factor - f_prev);
+            if secant.is_finite() && secant > 0.0 {
+                stiffness = stiffness.min(1.25 * secant);
+            }
+        }
+        last = Some((factor, mean));
+        let df = ((sigma0 - mean) / stiffness).clamp(-MAX_RADIUS_CHANGE, MAX_RADIUS_CHANGE);
+        factor *= 1.0 + df;
+        for i in 0..model.particles.len() {
+            let r = model.particles.radius[i];
+            model.particles.set_radius(i, r * (1.0 + df));
+        }
+        solver.invalidate();
+    }
+    // Hold σ0 with the servo while the assembly comes to rest.
+    let max_speed = 1e-4 * r_min / model.dt.max(1e-30);
+    let servo = Servo {
+        target: sigma0,
+        relaxation: 0.2,
+        max_speed,
+    };
+    let slots_of = |m: &Model, platens: bool| -> Vec<usize> {
+        (0..m.walls.len())
+            .filter(|&k| {
+                let platen = matches!(
+                    m.walls[k].role,
+                    WallRole::BottomPlaten | WallRole::TopPlaten
+                );
+                platen == platens
+            })
+            .collect()
+    };
+    let (platens, sides) = (slots_of(model, true), slots_of(model, false));
+    for _ in 0..SERVO_HOLD_STEPS {
+        let (lo, hi) = box_of(model);
+        hold_walls(model, solver, &platens, hi.x - lo.x, &servo);
+        hold_walls(model, solver, &sides, hi.y - lo.y, &servo);
+        solver.step(model);
+    }
+    for w in &mut model.walls {
+        w.vel = DVec2::ZERO;
+    }
+}
+
+/// Cycles until the kinetic energy is below `ratio` × the strain energy (checked every 100 steps,
+/// at least 200 steps), or `max_steps`.
+fn settle(model: &mut Model, solver: &mut Solver, ratio: f64, max_steps: u64) {
+    let mut steps = 0;
+    while steps < max_steps {
+        for _ in 0..100 {
+            solver.step(model);
+        }
+        steps += 100;
+        if steps >= 200 && model.particles.kinetic_energy() <= ratio * model.strain_energy() {
+            break;
+        }
+    }
+}
+
+/// Brings each platen that stands clear of the specimen down (or up) to touch its nearest
+/// particle, as a lab test's seating load does; true if one moved. A square specimen leaves
+/// genesis pressed between its platens and never needs it. A Brazilian disc can: the grain that
+/// touched a platen may go out as a floater, or the disc spring back off it while settling,
+/// and a test begun with a gap starts by catching a free disc. The false peak that disc then
+/// showed is the stop rule's to ignore (`loading::PEAK_BALANCE`); this only starts the test at
+/// contact.
+fn seat_platens(model: &mut Model) -> bool {
+    let mut moved = false;
+    for k in 0..model.walls.len() {
+        let wall = &model.walls[k];
+        if !matches!(wall.role, WallRole::BottomPlaten | WallRole::TopPlaten) {
+            continue;
+        }
+        let p = &model.particles;
+        let gap = (0..p.len())
+            .map(|i| wall.distance(p.body[i].pos) - p.radius[i])
+            .fold(f64::INFINITY, f64::min);
+        // A picometre is "touching": overlaps under the smallest loads here are ~10 nm.
+        if gap > 1e-12 && gap.is_finite() {
+            let n = wall.normal;
+            model.walls[k].point += gap * n;
+            moved = true;
+        }
+    }
+    moved
+}
+
+/// The corners of the genesis box (the four walls), m.
+fn box_corners(model: &Model) -> (DVec2, DVec2) {
+    let c = |r| model.wall(r).map(|w: &Wall| w.coordinate()).unwrap_or(0.0);
+    (
+        DVec2::new(c(WallRole::Left), c(WallRole::BottomPlaten)),
+        DVec2::new(c(WallRole::Right), c(WallRole::TopPlaten)),
+    )
+}
+
+/// The smooth-joint law of a scene's joints, SI units.
+pub fn joint_law(spec: &JointsSpec, material: &Material) -> JointLaw {
+    let (tensile, cohesion) = spec.strengths_mpa(material);
+    JointLaw {
+        kn: spec.normal_stiffness_pa_per_m,
+        ks: spec.shear_stiffness_pa_per_m,
+        friction: spec.friction,
+        tan_dilation: spec.dilation_deg.to_radians().tan(),
+        tensile_strength: tensile * MPA,
+        cohesion: cohesion * MPA,
+        tan_bond_friction: spec.bond_friction_deg.to_radians().tan(),
+    }
+}
+
+/// The kept particles in row-major order of a grid of square cells of side `cell`.
+fn cell_order(model: &Model, kept: &[usize], cell: f64) -> Vec<usize> {
+    let (lo, _) = model.extent();
+    let key = |i: usize| {
+        let p = model.particles.body[i].pos - lo;
+        ((p.y / cell) as u64, (p.x / cell) as u64, i)
+    };
+    let mut order = kept.to_vec();
+    order.sort_by_key(|&i| key(i));
+    order
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Two disks between platens: one platen pressed into the lower disk stays where it is, the
+    /// other, 1 mm clear of the upper disk, comes down to touch it (to rounding).
+    #[test]
+    fn a_platen_clear_of_the_specimen_is_seated_and_a_pressed_one_is_left() {
+        let law = LinearLaw::between_equal_particles(1e9, 1e9, 0.0);
+        let mut p = Particles::new(1.0, 2650.0);
+        p.push(DVec2::new(0.0, 0.01 - 1e-5), 0.01);
+        p.push(DVec2::new(0.0, 0.03), 0.01);
+        let mut model = Model::new(p, law, 0.0);
+        model
+            .walls
+            .push(Wall::new(WallRole::BottomPlaten, DVec2::ZERO, law));
+        model
+            .walls
+            .push(Wall::new(WallRole::TopPlaten, DVec2::new(0.0, 0.041), law));
+        assert!(seat_platens(&mut model));
+        assert_eq!(model.walls[0].point.y, 0.0);
+        assert!((model.walls[1].point.y - 0.04).abs() < 1e-15);
+        assert!(!seat_platens(&mut model), "a seated specimen is left alone");
+    }
+}
