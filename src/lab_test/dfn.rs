@@ -26,85 +26,11 @@
 //! - IV, uniform on [m − √3·s, m + √3·s] (mean m, deviation s), invalid draws redrawn.
 
 use crate::dem::joints::Joint;
+use crate::scene::FractureSet;
 use glam::DVec2;
 use rand::Rng;
-use rand_distr::{Distribution as _, Exp, LogNormal, Normal, Poisson};
+use rand_distr::{Distribution as _, Poisson};
 use serde::{Deserialize, Serialize};
-
-/// The four distribution types of the seed paper's Table 3.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub enum DistributionKind {
-    /// Type I.
-    NegativeExponential,
-    /// Type II.
-    Normal,
-    /// Type III.
-    LogNormal,
-    /// Type IV.
-    Uniform,
-}
-
-/// A distribution given by its type, mean and standard deviation.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct Distribution {
-    pub kind: DistributionKind,
-    pub mean: f64,
-    pub sd: f64,
-}
-
-impl Distribution {
-    /// One draw; `valid` says whether a value is acceptable (others are redrawn, at most 1000
-    /// times, after which the mean is returned).
-    pub fn sample<R: Rng>(&self, rng: &mut R, valid: impl Fn(f64) -> bool) -> f64 {
-        let (m, s) = (self.mean, self.sd.max(0.0));
-        for _ in 0..1000 {
-            let v = if s == 0.0 {
-                m
-            } else {
-                match self.kind {
-                    DistributionKind::NegativeExponential => {
-                        if s < m {
-                            m - s + Exp::new(1.0 / s).expect("positive rate").sample(rng)
-                        } else {
-                            Exp::new(1.0 / m).expect("positive rate").sample(rng)
-                        }
-                    }
-                    DistributionKind::Normal => Normal::new(m, s).expect("finite sd").sample(rng),
-                    DistributionKind::LogNormal => {
-                        let var = (1.0 + (s / m).powi(2)).ln();
-                        LogNormal::new(m.ln() - 0.5 * var, var.sqrt())
-                            .expect("finite parameters")
-                            .sample(rng)
-                    }
-                    DistributionKind::Uniform => {
-                        let half = 3f64.sqrt() * s;
-                        rng.random_range(m - half..m + half)
-                    }
-                }
-            };
-            if valid(v) {
-                return v;
-            }
-        }
-        m
-    }
-}
-
-/// One fracture set.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct FractureSet {
-    /// Fractures per metre along the set's mean normal (P10 ⊥), 1/m.
-    pub density_per_m: f64,
-    /// Dip of the traces from the horizontal, degrees.
-    pub dip_deg: Distribution,
-    /// Trace length, m.
-    pub trace_length_m: Distribution,
-    /// Fault throw, m (recorded only).
-    pub fault_throw_m: Distribution,
-    /// Spacing along the set normal, m (the requested statistics the outcome is checked against).
-    pub spacing_m: Distribution,
-}
 
 /// One generated fracture, before clipping.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -475,6 +401,7 @@ pub fn trace_statistics(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::scene::Distribution;
     use rand::SeedableRng;
 
     fn moments(d: Distribution, valid: impl Fn(f64) -> bool + Copy) -> (f64, f64) {
@@ -516,7 +443,7 @@ mod tests {
     /// errors for these s/m ratios.
     #[test]
     fn samplers_have_the_requested_moments() {
-        use DistributionKind::*;
+        use crate::scene::DistributionKind::*;
         for kind in [NegativeExponential, Normal, LogNormal, Uniform] {
             let d = Distribution {
                 kind,

@@ -17,7 +17,7 @@
 
 pub use crate::lab_test::dfn::mean_sd;
 use crate::lab_test::pattern::{similarity, FailurePattern};
-use crate::scene::Scene;
+use crate::scene::{RevCriteria, Scene};
 use serde::{Deserialize, Serialize};
 
 /// One specimen of the study.
@@ -277,29 +277,6 @@ pub fn property_revs(rows: &[RevRow], c: &RevCriteria) -> Vec<PropertyRev> {
             }
         })
         .collect()
-}
-
-/// The criteria, with the defaults the study uses.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct RevCriteria {
-    /// Largest relative change of the mean between successive sizes. Default 0.05.
-    pub mean_tolerance: f64,
-    /// Largest coefficient of variation over orientations and realisations. Default 0.10.
-    pub spread_tolerance: f64,
-    /// Smallest mean pairwise similarity of the failure patterns across orientations.
-    /// Default 0.75.
-    pub similarity_threshold: f64,
-}
-
-impl Default for RevCriteria {
-    fn default() -> Self {
-        Self {
-            mean_tolerance: 0.05,
-            spread_tolerance: 0.10,
-            similarity_threshold: 0.75,
-        }
-    }
 }
 
 /// One size's samples of a property.

@@ -1,0 +1,75 @@
+//! The laboratory test the loading drives.
+
+use serde::{Deserialize, Serialize};
+
+/// Which laboratory test the loading drives.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
+pub enum TestKind {
+    /// Uniaxial compression between rigid platens: bottom fixed, top driven down.
+    #[default]
+    Ucs,
+    /// Brazilian disc test: a disc of diameter `specimen.width_m` squeezed across a diameter
+    /// between flat platens; tensile strength 2F/(πDt) from the peak force.
+    Brazilian,
+    /// Biaxial compression: the side walls stay and a servo holds them at
+    /// `loading.confining_stress_mpa` while the top platen is driven down.
+    Biaxial,
+}
+
+/// How the test is driven, recorded and stopped.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Loading {
+    /// The test. Default Ucs.
+    pub test: TestKind,
+    /// Confining stress σ3 held on the side walls by a servo, MPa (Biaxial only). Default 0.
+    pub confining_stress_mpa: f64,
+    /// Top-platen speed, m/s (positive: closing). Default 0.1 (axial strain rate 1/s on 100 mm).
+    pub platen_velocity_m_s: f64,
+    /// Steps over which the platen speed ramps linearly from 0. Default 2000.
+    pub ramp_steps: u64,
+    /// The test stops once the post-peak stress falls below this fraction of the peak, in (0, 1).
+    /// Default 0.7; a Brazilian test wants `BRAZILIAN_STOP_FRACTION`.
+    pub stop_fraction: f64,
+    /// Safety stop at this axial strain. Default 0.05.
+    pub max_axial_strain: f64,
+    /// One row of the stress–strain curve every this many steps. Default 50.
+    pub record_every_steps: u64,
+    /// Largest allowed |σ_top − σ_bottom| / σ_mean before the peak (quasi-static check).
+    /// Default 0.05.
+    pub platen_balance_tolerance: f64,
+    /// Largest allowed kinetic / strain energy before the peak (quasi-static check).
+    /// Default 0.01.
+    pub energy_ratio_tolerance: f64,
+    /// Brazilian only: friction between the disc and the loading platens (the jaws), in place
+    /// of `material.platen_friction`. A disc between frictionless flat platens is held
+    /// sideways by nothing: where its two contact grains are not on one vertical it turns
+    /// and slides out, and the "peak" is that slip, not the tensile split (2 discs of 12 at
+    /// ~1000 particles, at a quarter and two thirds of their strength). ISRM's curved jaws hold
+    /// it by their shape; flat steel on rock has μ ≈ 0.2–0.5. Default 0.5.
+    pub jaw_friction: f64,
+}
+
+/// The stop fraction for a Brazilian disc. The grain under a jaw carries the whole load, and
+/// when one of its bonds breaks the load can drop by a quarter or a third while the disc
+/// re-seats; at 0.7 such a drop ended a test before the split (seed 102002's disc at ~1000
+/// particles read 23 MPa there and split at 30 MPa when the test went on). The split itself takes
+/// the load to a small fraction of its peak.
+pub const BRAZILIAN_STOP_FRACTION: f64 = 0.4;
+
+impl Default for Loading {
+    fn default() -> Self {
+        Self {
+            test: TestKind::Ucs,
+            confining_stress_mpa: 0.0,
+            platen_velocity_m_s: 0.1,
+            ramp_steps: 2000,
+            stop_fraction: 0.7,
+            max_axial_strain: 0.05,
+            record_every_steps: 50,
+            platen_balance_tolerance: 0.05,
+            energy_ratio_tolerance: 0.01,
+            jaw_friction: 0.5,
+        }
+    }
+}

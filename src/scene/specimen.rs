@@ -1,0 +1,131 @@
+//! The specimen, its material and the solver settings.
+
+use serde::{Deserialize, Serialize};
+
+/// Specimen geometry and the PFC-style genesis procedure.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct SpecimenSpec {
+    /// Specimen width, m. Default 0.05 (the 50 mm × 100 mm UCS specimen).
+    pub width_m: f64,
+    /// Specimen height, m. Default 0.1.
+    pub height_m: f64,
+    /// Disk thickness t, m; forces per unit depth are forces for t = 1. Default 1.0 (as PFC2D).
+    pub thickness_m: f64,
+    /// Smallest radius Rmin, m. Default 0.275e-3 (about 10,000 particles in 50 × 100 mm).
+    pub r_min_m: f64,
+    /// Rmax / Rmin; radii are uniform in [Rmin, Rmax]. Default 1.66 (Table 1).
+    pub r_max_over_r_min: f64,
+    /// Target 2D porosity, 1 − Σ πR² / (W·H), in (0, 1). Default 0.1437 (Table 1).
+    pub porosity: f64,
+    /// Isotropic stress installed by the wall servo before bonding, MPa. Default 0.1.
+    pub isotropic_stress_mpa: f64,
+    /// Particles with fewer contacts than this are removed before bonding. Default 3.
+    pub min_contacts: usize,
+    /// Particle normal stiffness used while the packing is made, N/m; `None` takes the
+    /// material's. The packing depends on it (through the dynamics of genesis), not on the
+    /// strengths; calibration fixes it so that every iteration, and the calibrated scene, test
+    /// the same packing. Default None.
+    pub genesis_kn_n_per_m: Option<f64>,
+}
+
+impl Default for SpecimenSpec {
+    fn default() -> Self {
+        Self {
+            width_m: 0.05,
+            height_m: 0.1,
+            thickness_m: 1.0,
+            r_min_m: 0.275e-3,
+            r_max_over_r_min: 1.66,
+            porosity: 0.1437,
+            isotropic_stress_mpa: 0.1,
+            min_contacts: 3,
+            genesis_kn_n_per_m: None,
+        }
+    }
+}
+
+/// Rock-matrix micro-parameters of the linear contact model with contact bonds (PFC convention).
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Material {
+    /// Particle density, kg/m³. Default 2700 (Table 1).
+    pub density_kg_m3: f64,
+    /// Particle normal stiffness kn, N/m. The contact stiffness is the two particles' in series
+    /// (kn/2 for equal particles), as PFC2D's linear model. Default 28e9 (Table 1).
+    pub particle_kn_n_per_m: f64,
+    /// kn / ks of the particles. Default 1.0 (Table 1).
+    pub kn_over_ks: f64,
+    /// Coulomb friction coefficient μ between particles. Default 0.8 (Table 1).
+    pub friction: f64,
+    /// Contact-bond normal (tensile) strength, mean, MPa, over the section 2·min(R1,R2)·t.
+    /// Default 100 (Table 1).
+    pub bond_normal_mean_mpa: f64,
+    /// Contact-bond normal strength, standard deviation, MPa. Default 25 (Table 1).
+    pub bond_normal_sd_mpa: f64,
+    /// Contact-bond shear strength, mean, MPa, over the same section. Default 131.5 (Table 1).
+    pub bond_shear_mean_mpa: f64,
+    /// Contact-bond shear strength, standard deviation, MPa. Default 30 (Table 1).
+    pub bond_shear_sd_mpa: f64,
+    /// Wall (platen) normal stiffness, N/m; `None` takes the particle kn. Default None.
+    pub wall_kn_n_per_m: Option<f64>,
+    /// Friction coefficient between particles and platens. Default 0.0 (frictionless platens).
+    pub platen_friction: f64,
+}
+
+impl Default for Material {
+    fn default() -> Self {
+        Self {
+            density_kg_m3: 2700.0,
+            particle_kn_n_per_m: 28.0e9,
+            kn_over_ks: 1.0,
+            friction: 0.8,
+            bond_normal_mean_mpa: 100.0,
+            bond_normal_sd_mpa: 25.0,
+            bond_shear_mean_mpa: 131.5,
+            bond_shear_sd_mpa: 30.0,
+            wall_kn_n_per_m: None,
+            platen_friction: 0.0,
+        }
+    }
+}
+
+impl Material {
+    pub fn particle_ks(&self) -> f64 {
+        self.particle_kn_n_per_m / self.kn_over_ks
+    }
+    pub fn wall_kn(&self) -> f64 {
+        self.wall_kn_n_per_m.unwrap_or(self.particle_kn_n_per_m)
+    }
+    pub fn wall_ks(&self) -> f64 {
+        self.wall_kn() / self.kn_over_ks
+    }
+}
+
+/// Time integration and neighbour search.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct SolverSpec {
+    /// PFC local damping coefficient α in F_d = −α|F| sign(v), per degree of freedom, in [0, 1).
+    /// Default 0.7.
+    pub local_damping: f64,
+    /// Time step = safety × the smallest critical step √(m/k_tran), √(I/k_rot), in (0, 1].
+    /// Default 0.8.
+    pub timestep_safety: f64,
+    /// A fixed time step, s, instead of the automatic one; refused if above critical. Default None.
+    pub fixed_timestep_s: Option<f64>,
+    /// Verlet skin as a multiple of Rmin; neighbours are rebuilt when a particle has moved more
+    /// than half of it. Default 0.4.
+    pub skin_over_r_min: f64,
+}
+
+impl Default for SolverSpec {
+    fn default() -> Self {
+        Self {
+            local_damping: 0.7,
+            timestep_safety: 0.8,
+            fixed_timestep_s: None,
+            skin_over_r_min: 0.4,
+        }
+    }
+}
