@@ -1,5 +1,6 @@
 //! Files and pictures: atomic output folders, CSV/JSON, plots, laboratory records, the shared colours.
 
+pub mod checkpoint;
 pub mod lab;
 pub mod output;
 pub mod palette;

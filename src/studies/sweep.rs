@@ -4,8 +4,11 @@
 //! `joints.layered.angle_deg`) is set to the value, and the tree is read back as a scene and
 //! validated like a file, so a bad path or value is refused before anything runs.
 
-use crate::scene::{Scene, SceneError};
+use crate::io::output::read_pattern;
+use crate::scene::{Scene, SceneError, SweepSpec};
+use anyhow::{Context, Result};
 use serde_json::Value;
+use std::path::Path;
 
 /// One scenario of a sweep.
 #[derive(Debug, Clone)]
@@ -76,6 +79,165 @@ pub fn scenarios(scene: &Scene, file: &str) -> Result<Vec<Scenario>, SceneError>
             })
         })
         .collect()
+}
+
+/// One row of a sweep table, read back from a scenario's summary.json.
+#[derive(Debug, Clone)]
+pub struct SweepRow {
+    pub value: f64,
+    pub summary: serde_json::Value,
+}
+
+impl SweepRow {
+    pub fn get(&self, key: &str) -> f64 {
+        self.summary
+            .get(key)
+            .and_then(|v| v.as_f64())
+            .unwrap_or(f64::NAN)
+    }
+}
+
+const SWEEP_COLUMNS: [&str; 11] = [
+    "ucs_mpa",
+    "young_gpa",
+    "cis_mpa",
+    "cds_mpa",
+    "poisson",
+    "cracks_tensile",
+    "cracks_shear",
+    "cracks_joint_tensile",
+    "cracks_joint_shear",
+    "joint_crack_fraction",
+    "particles",
+];
+
+/// `sweep.csv`: scenario, the swept field, then the results of each scenario.
+pub fn write_sweep_table(
+    path: &Path,
+    field: &str,
+    scenarios: &[Scenario],
+    dir: &Path,
+) -> Result<Vec<SweepRow>> {
+    let mut rows = Vec::new();
+    for s in scenarios {
+        let file = dir.join(&s.name).join("summary.json");
+        let text = std::fs::read_to_string(&file)
+            .with_context(|| format!("cannot read {}", file.display()))?;
+        rows.push(SweepRow {
+            value: s.value,
+            summary: serde_json::from_str(&text)
+                .with_context(|| format!("{} is not valid JSON", file.display()))?,
+        });
+    }
+    let mut w =
+        csv::Writer::from_path(path).with_context(|| format!("cannot write {}", path.display()))?;
+    let mut header = vec!["scenario".to_string(), field.to_string()];
+    header.extend(SWEEP_COLUMNS.iter().map(|c| c.to_string()));
+    w.write_record(&header)?;
+    for (s, r) in scenarios.iter().zip(&rows) {
+        let mut rec = vec![s.name.clone(), format!("{}", s.value)];
+        rec.extend(SWEEP_COLUMNS.iter().map(|c| match r.summary.get(*c) {
+            Some(serde_json::Value::Number(n)) => n.to_string(),
+            _ => String::new(),
+        }));
+        w.write_record(&rec)?;
+    }
+    w.flush()?;
+    Ok(rows)
+}
+
+/// `sweep.png` and `cracks_sheet.png` (crack maps side by side) of a finished sweep.
+/// The label of each scenario of a sweep, for sheets: "K = 0.05: UCS 20.1 MPa".
+pub fn sweep_labels(sweep: &SweepSpec, rows: &[SweepRow]) -> Vec<String> {
+    let label = sweep.label.clone().unwrap_or_else(|| sweep.field.clone());
+    // Panel titles are narrow: the label if it is short, else the field's own name.
+    let short = if label.chars().count() <= 12 {
+        label
+    } else {
+        sweep
+            .field
+            .rsplit('.')
+            .next()
+            .unwrap_or(&sweep.field)
+            .to_string()
+    };
+    rows.iter()
+        .map(|r| {
+            format!(
+                "{short} = {}: UCS {:.1} MPa",
+                (r.value * sweep.plot_scale * 1e4).round() / 1e4,
+                r.get("ucs_mpa")
+            )
+        })
+        .collect()
+}
+
+pub fn write_sweep_pictures(
+    dir: &Path,
+    base: &Scene,
+    sweep: &SweepSpec,
+    scenarios: &[Scenario],
+    rows: &[SweepRow],
+) -> Result<()> {
+    let x = |r: &SweepRow| r.value * sweep.plot_scale;
+    let reference = |name: &str| {
+        sweep
+            .reference
+            .iter()
+            .find(|(k, _, _)| k == name)
+            .map(|(_, lo, hi)| (*lo, *hi))
+    };
+    let series =
+        |key: &'static str, name: &'static str, unit: &'static str| crate::io::plot::SweepSeries {
+            name,
+            unit,
+            points: rows
+                .iter()
+                .map(|r| (x(r), r.get(key)))
+                .filter(|p| p.1.is_finite())
+                .collect(),
+            reference: reference(key),
+        };
+    let label = sweep.label.clone().unwrap_or_else(|| sweep.field.clone());
+    let titles = sweep_labels(sweep, rows);
+    crate::io::plot::sweep_png(
+        &dir.join("sweep.png"),
+        &format!("{}: UCS, CIS and E against {label}", base.name),
+        &label,
+        &[
+            series("ucs_mpa", "UCS", "MPa"),
+            series("cis_mpa", "CIS", "MPa"),
+            series("young_gpa", "E", "GPa"),
+        ],
+    )?;
+    let mut loaded = Vec::new();
+    for s in scenarios {
+        loaded.push((s, read_pattern(&dir.join(&s.name))?));
+    }
+    let views: Vec<crate::io::plot::PatternView> = loaded
+        .iter()
+        .zip(titles)
+        .map(
+            |((_, (pattern, joints, mark)), title)| crate::io::plot::PatternView {
+                pattern,
+                joints,
+                particles: None,
+                mark: *mark,
+                title,
+            },
+        )
+        .collect();
+    let columns = if views.len() > 10 {
+        views.len().div_ceil(2).min(10)
+    } else {
+        views.len()
+    };
+    crate::io::plot::contact_sheet(
+        &dir.join("cracks_sheet.png"),
+        &format!("{}: failure patterns (red/blue: matrix tensile/shear; orange/green: joint tensile/shear)", base.name),
+        &views,
+        columns,
+    )
 }
 
 #[cfg(test)]

@@ -16,6 +16,9 @@
 //! do not reach an REV under the criterion.
 
 pub use crate::lab_test::dfn::mean_sd;
+pub mod plots;
+pub mod report;
+
 use crate::lab_test::pattern::{similarity, FailurePattern};
 use crate::scene::{RevCriteria, Scene};
 use serde::{Deserialize, Serialize};

@@ -1,0 +1,242 @@
+//! `rockdem gap`: the sim-to-real gap diagnosis, and its blind self-test.
+
+use super::*;
+use anyhow::{Context, Result};
+use clap::Subcommand;
+use indicatif::{ProgressBar, ProgressStyle};
+use rockdem::scene::Scene;
+use std::path::{Path, PathBuf};
+
+#[derive(clap::Args)]
+pub struct GapCommand {
+    #[command(subcommand)]
+    pub action: Option<GapAction>,
+    /// The lab record (RON; see assets/lab/heishan.ron for every field).
+    #[arg(long, required = false)]
+    pub lab: Option<PathBuf>,
+    /// The base scene (its test is replaced by the programme's).
+    #[arg(long)]
+    pub scene: Option<PathBuf>,
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    #[command(flatten)]
+    pub options: GapArgs,
+}
+
+impl GapCommand {
+    pub fn run(&self, quiet: bool) -> Result<()> {
+        match &self.action {
+            Some(GapAction::Selftest {
+                out,
+                quick,
+                scene,
+                seed,
+                tuning,
+                scoring,
+                specimens,
+                options,
+            }) => {
+                let mut plan = if *quick {
+                    rockdem::studies::gap::study::SelftestPlan::quick()
+                } else {
+                    rockdem::studies::gap::study::SelftestPlan::full()
+                };
+                plan.tuning = tuning.map_or(plan.tuning, |n| n as usize);
+                plan.scoring = scoring.map_or(plan.scoring, |n| n as usize);
+                plan.specimens = specimens.map_or(plan.specimens, |n| n as usize);
+                let o = options.options(*quick)?;
+                cmd_gap_selftest(scene.as_deref(), *seed, out, &o, plan, quiet)
+            }
+            None => match (&self.lab, &self.scene, &self.out) {
+                (Some(lab), Some(scene), Some(out)) => {
+                    let o = self.options.options(false)?;
+                    cmd_gap(lab, scene, out, &o, quiet)
+                }
+                _ => Err(InputError::GapArgs.into()),
+            },
+        }
+    }
+}
+
+#[derive(Subcommand)]
+pub enum GapAction {
+    /// Blind test of the diagnosis: synthetic lab records from the model with one effect
+    /// switched on at a random strength (or none, or a change the library does not hold: a
+    /// contact stiffness ratio kn/ks × 2–3, bond shear strengths × 0.45–0.65), a fresh seed and
+    /// measurement noise, each diagnosed from its record alone. The residual threshold |z| is tuned on a separate set of cases (the false-alarm share is fixed at 5 %).
+    /// Writes DIR/selftest.md (confusion matrix, top-1 accuracy, false positives, held-out
+    /// shrink, how visible each library strength is), selftest.json and DIR/cases/NNN/ (each
+    /// record and its hidden truth).
+    Selftest {
+        #[arg(long)]
+        out: PathBuf,
+        /// The reduced self-test (CI): ~450 particles, 2 seeds, 1 tuning + 2 scoring cases per
+        /// class, 3 specimens a record. The full one: 1100 particles, 12 seeds, 2 + 3 per class
+        /// (30 scoring cases), 5 specimens a record.
+        #[arg(long)]
+        quick: bool,
+        /// Base scene (default: the built-in Heishan granite of Table 1).
+        #[arg(long)]
+        scene: Option<PathBuf>,
+        /// Seed of the self-test (library packings, cases, noise): another seed is a fresh set
+        /// of blind cases. Default: the scene's.
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Tuning cases per class (default 2; 1 with --quick). The library's runs in DIR/runs
+        /// are reused by a self-test of the same seed with other counts.
+        #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+        tuning: Option<u64>,
+        /// Scored cases per class (default 3; 2 with --quick): 10 classes, so 2 gives the
+        /// 20 blind cases the aim asks for at the least.
+        #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+        scoring: Option<u64>,
+        /// Specimens of each test (UCS, Brazilian, confined) per synthetic record, 2 to 16
+        /// (default 5, the ISRM suggested methods' least; 3 with --quick). A record's noise falls
+        /// as 1/√specimens, so this says how much lab data a diagnosis needs. Case k's first
+        /// specimens are the same runs at any count: a larger count reuses the smaller's.
+        #[arg(long, value_parser = clap::value_parser!(u64)
+            .range(2..=rockdem::studies::gap::study::MAX_SPECIMENS as u64))]
+        specimens: Option<u64>,
+        #[command(flatten)]
+        options: GapArgs,
+    },
+}
+
+/// Settings of the gap diagnosis (defaults: `gap::study::GapOptions`).
+#[derive(clap::Args, Clone, Debug)]
+pub struct GapArgs {
+    /// Seeds per configuration: the model's own spread, and how sharp each library point is
+    /// (default 12; 2 with --quick; at least 2, since one seed has no spread).
+    #[arg(long)]
+    seeds: Option<usize>,
+    /// Seeds of the base and of the resolution entries (default 12; 2 with --quick; at least
+    /// --seeds). The base's mean is what every record is judged against, so its error is shared
+    /// by every candidate; the other entries run the base's first --seeds packings and add
+    /// their change from them to the base's mean.
+    #[arg(long)]
+    base_seeds: Option<usize>,
+    /// Particles per UCS specimen, about (default 1100; the diagnosis runs ~330 programmes).
+    #[arg(long)]
+    particles: Option<usize>,
+    /// Programmes run at the same time (default 2).
+    #[arg(long)]
+    parallel: Option<usize>,
+}
+
+impl GapArgs {
+    fn options(&self, quick: bool) -> Result<rockdem::studies::gap::study::GapOptions, InputError> {
+        let mut o = rockdem::studies::gap::study::GapOptions::default();
+        if quick {
+            o.seeds = 2;
+            o.base_seeds = 2;
+            o.particles = Some(450);
+        }
+        o.seeds = self.seeds.unwrap_or(o.seeds);
+        if o.seeds < 2 {
+            return Err(InputError::Seeds(o.seeds));
+        }
+        // Unset, it follows a larger --seeds (`LibrarySeeds::new`); set below it, it is refused.
+        if let Some(b) = self.base_seeds {
+            if b < o.seeds {
+                return Err(InputError::BaseSeeds(b, o.seeds));
+            }
+            o.base_seeds = b;
+        }
+        o.particles = self.particles.or(o.particles);
+        o.parallel = self.parallel.unwrap_or(o.parallel).max(1);
+        Ok(o)
+    }
+}
+
+/// A progress bar over `total` runs (hidden with --quiet), and the callback that advances it.
+fn runs_bar(quiet: bool, total: usize, what: &str) -> ProgressBar {
+    let bar = if quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(total as u64)
+    };
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{bar:40} {pos}/{len} programmes [{elapsed_precise}, eta {eta}] {msg}",
+        )
+        .expect("valid template"),
+    );
+    bar.set_message(what.to_string());
+    bar
+}
+
+fn cmd_gap(
+    lab: &Path,
+    scene: &Path,
+    dir: &Path,
+    options: &rockdem::studies::gap::study::GapOptions,
+    quiet: bool,
+) -> Result<()> {
+    use rockdem::studies::gap::study::{run_gap, LabData};
+    let data = LabData::read(lab).map_err(|e| InputError::Lab(format!("{e:#}")))?;
+    let base = load_scene(scene)?;
+    // Calibration (≤ 5 iterations), the library (its configurations and 2 knob runs) and the
+    // winner's re-runs (raw and re-calibrated), in programmes.
+    let total = options.seeds * (5 + 2) + options.library_seeds().runs();
+    let bar = runs_bar(quiet, total, "gap diagnosis");
+    let progress = |name: &str| {
+        bar.inc(1);
+        bar.set_message(name.to_string());
+    };
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let report = run_gap(&data, lab, &base, dir, options, &progress)?;
+    bar.finish_and_clear();
+    rockdem::studies::gap::report::write_gap(dir, &report)?;
+    println!(
+        "verdict: {} (confidence {:.2}); held-out χ² {:.1}{}\nreport {}",
+        report.diagnosis.verdict.label(),
+        report.diagnosis.confidence,
+        report.chi2_before,
+        report
+            .chi2_after_rerun
+            .map(|c| format!(" → {c:.1} with the effect (re-run, re-calibrated)"))
+            .unwrap_or_default(),
+        dir.join("gap.md").display()
+    );
+    Ok(())
+}
+
+fn cmd_gap_selftest(
+    scene: Option<&Path>,
+    seed: Option<u64>,
+    dir: &Path,
+    options: &rockdem::studies::gap::study::GapOptions,
+    plan: rockdem::studies::gap::study::SelftestPlan,
+    quiet: bool,
+) -> Result<()> {
+    let mut base = match scene {
+        Some(p) => load_scene(p)?,
+        None => Scene::from_ron_str("Scene(version: 1, name: \"heishan (Table 1)\")", "built-in")
+            .expect("the built-in scene is valid"),
+    };
+    if let Some(s) = seed {
+        base.seed = s;
+    }
+    let total = options.library_seeds().runs() + plan.case_runs();
+    let bar = runs_bar(quiet, total, "gap self-test");
+    let progress = |name: &str| {
+        bar.inc(1);
+        bar.set_message(name.to_string());
+    };
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let report = rockdem::studies::gap::study::run_selftest(&base, dir, options, plan, &progress)?;
+    bar.finish_and_clear();
+    rockdem::studies::gap::report::write_selftest(dir, &report)?;
+    println!(
+        "top-1 accuracy {:.0} % over {} scoring cases; no-effect correct {:.0} %, false positives {:.0} %, foreign → unexplained {:.0} %; held-out χ² {:.1} → {:.1}\nreport {}",
+        100.0 * report.top1_accuracy,
+        report.scoring_cases,
+        100.0 * report.no_effect_correct,
+        100.0 * report.false_positive_rate,
+        100.0 * report.foreign_unexplained,
+        report.shrink_before,
+        report.shrink_after,
+        dir.join("selftest.md").display()
+    );
+    Ok(())
+}

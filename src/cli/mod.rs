@@ -1,0 +1,275 @@
+//! The command line: one file per subcommand (an args struct and its `run`), and the pieces
+//! they share: scene loading, the errors and their exit codes, pictures, study runs.
+
+pub mod bench;
+pub mod calibrate;
+pub mod check;
+pub mod dfn;
+pub mod gap;
+pub mod gui;
+pub mod progress;
+pub mod render;
+pub mod rev;
+pub mod run;
+pub mod sweep;
+
+use anyhow::{Context, Result};
+use indicatif::{ProgressBar, ProgressStyle};
+use rockdem::app::render::{ColorMap, Layers, Offscreen, Style};
+use rockdem::io::output::{self};
+use rockdem::lab_test::job::{self, JobError};
+use rockdem::lab_test::snapshot::Field;
+use rockdem::scene::{Scene, SceneError, MPA};
+use std::path::Path;
+use std::time::Instant;
+
+/// How pictures are drawn (run, render).
+#[derive(clap::Args, Clone, Debug)]
+pub struct RenderArgs {
+    /// Pixels on the long side of the specimen view (a legend strip is added below it).
+    #[arg(long, default_value_t = 1024)]
+    size: u32,
+    /// Layers to draw, comma-separated: particles, bonds, cracks (all kinds) or tensile, shear,
+    /// joint-tensile, joint-shear; joints; walls.
+    #[arg(long, default_value = "particles,cracks,joints,walls", value_parser = parse_layers)]
+    layers: Layers,
+    /// Colour particles by a field: none, displacement, mean-stress, broken-bonds.
+    #[arg(long, default_value = "none", value_parser = rockdem::app::render::parse_field)]
+    color_by: Field,
+    /// Colour map: viridis, magma, turbo, coolwarm, yellow-red, greys (default: coolwarm for
+    /// mean stress, yellow-red for broken bonds, viridis otherwise).
+    #[arg(long, value_parser = ColorMap::parse)]
+    colormap: Option<ColorMap>,
+    /// Colour range of the field, in the legend's unit (mm, MPa, count): LO,HI. Default: from
+    /// the values (99.5th percentile).
+    #[arg(long, value_parser = parse_pair, value_name = "LO,HI", allow_hyphen_values = true)]
+    range: Option<(f64, f64)>,
+    /// Show only this window of the specimen, m: X0,Y0,X1,Y1.
+    #[arg(long, value_parser = parse_zoom, value_name = "X0,Y0,X1,Y1", allow_hyphen_values = true)]
+    zoom: Option<[f64; 4]>,
+    /// No legend strip (info line, crack kinds, scale bar, colour bar).
+    #[arg(long)]
+    no_legend: bool,
+    /// No darker disk rims.
+    #[arg(long)]
+    no_outlines: bool,
+    /// Title at the head of the legend (run pictures default to the scene and its result).
+    #[arg(long)]
+    title: Option<String>,
+}
+
+impl RenderArgs {
+    fn style(&self) -> Style {
+        Style {
+            long_side_px: self.size.clamp(16, 8192),
+            layers: self.layers,
+            field: self.color_by,
+            colormap: self
+                .colormap
+                .unwrap_or_else(|| ColorMap::for_field(self.color_by)),
+            field_range: self
+                .range
+                .map(|(lo, hi)| (lo / self.color_by.scale(), hi / self.color_by.scale())),
+            zoom: self.zoom,
+            outlines: !self.no_outlines,
+            legend: !self.no_legend,
+            title: self.title.clone(),
+        }
+    }
+}
+
+fn parse_layers(s: &str) -> Result<Layers, String> {
+    Layers::parse(s)
+}
+
+fn parse_numbers<const N: usize>(s: &str) -> Result<[f64; N], String> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|p| p.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|e| format!("`{s}`: {e}"))?;
+    let a: [f64; N] = v
+        .try_into()
+        .map_err(|_| format!("`{s}`: expected {N} comma-separated numbers"))?;
+    if a.iter().all(|x| x.is_finite()) {
+        Ok(a)
+    } else {
+        Err(format!("`{s}`: numbers must be finite"))
+    }
+}
+
+fn parse_pair(s: &str) -> Result<(f64, f64), String> {
+    let [lo, hi] = parse_numbers::<2>(s)?;
+    if hi > lo {
+        Ok((lo, hi))
+    } else {
+        Err(format!("`{s}`: HI must be above LO"))
+    }
+}
+
+fn parse_zoom(s: &str) -> Result<[f64; 4], String> {
+    let z = parse_numbers::<4>(s)?;
+    if z[2] != z[0] && z[3] != z[1] {
+        Ok(z)
+    } else {
+        Err(format!("`{s}`: the window has no area"))
+    }
+}
+
+/// Bad input: reported with exit status 2.
+#[derive(Debug, thiserror::Error)]
+pub enum InputError {
+    #[error("cannot read scene file {path}: {source}")]
+    Read {
+        path: String,
+        source: std::io::Error,
+    },
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+    #[error(transparent)]
+    Job(#[from] JobError),
+    #[error("--target {0}: expected ucs_mpa=VALUE,young_gpa=VALUE")]
+    Target(String),
+    #[error("--resume: {0}")]
+    Resume(String),
+    #[error("{0}: the scene has no `sweep` to run")]
+    NoSweep(String),
+    #[error("{0}: the scene has no `dfn`")]
+    NoDfn(String),
+    #[error("{0}: the scene has no `rev` study to run")]
+    NoRev(String),
+    #[error("{0}")]
+    Lab(String),
+    #[error("--base-seeds {0} is below --seeds {1}: the paired entries run the base's first packings, so the base needs at least as many")]
+    BaseSeeds(usize, usize),
+    #[error("--seeds {0}: the diagnosis weighs every residual by the model's seed-to-seed spread, which takes at least 2 seeds")]
+    Seeds(usize),
+    #[error("gap needs --lab LAB.ron --scene SCENE.ron --out DIR (or: gap selftest --out DIR)")]
+    GapArgs,
+}
+
+/// The results are written but a picture is not (no adapter, or drawing failed): exit status 3.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}\nthe results are written; pictures (failure.png, frames) are missing — re-draw them with `rockdem render` once a driver is installed")]
+pub struct PicturesMissing(pub String);
+
+fn load_scene(path: &Path) -> Result<Scene> {
+    let text = std::fs::read_to_string(path).map_err(|source| InputError::Read {
+        path: path.display().to_string(),
+        source,
+    })?;
+    Ok(Scene::from_ron_str(&text, &path.display().to_string()).map_err(InputError::from)?)
+}
+
+/// Opens the renderer for pictures, saying which adapter draws them; on failure says why and
+/// that the run goes on without pictures.
+fn open_renderer() -> Result<Offscreen, String> {
+    match Offscreen::new() {
+        Ok(r) => {
+            eprintln!("rendering on {}", r.ctx.describe());
+            Ok(r)
+        }
+        Err(e) => {
+            eprintln!(
+                "warning: {e}\n  the test still runs and writes its results, without pictures"
+            );
+            Err(e.to_string())
+        }
+    }
+}
+
+/// The colour key of crack marks, for sheet titles.
+fn legend_words() -> &'static str {
+    "red/blue: matrix tensile/shear cracks; orange/green: joint tensile/shear"
+}
+
+fn sheet_columns(n: usize) -> usize {
+    if n > 10 {
+        n.div_ceil(2).min(10)
+    } else {
+        n.max(1)
+    }
+}
+
+/// Runs each (name, scene) into DIR/name, `parallel` at a time, skipping those already complete
+/// (a killed study resumes), with a progress bar and one line per finished run.
+fn run_scenarios(
+    dir: &Path,
+    what: &str,
+    jobs: &[(String, &Scene)],
+    parallel: usize,
+    quiet: bool,
+) -> Result<()> {
+    use rayon::prelude::*;
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let complete = |name: &str| dir.join(name).join("summary.json").exists();
+    let todo: Vec<_> = jobs.iter().filter(|(n, _)| !complete(n)).collect();
+    eprintln!(
+        "{what}: {} runs, {} already complete in {}, {parallel} at a time",
+        jobs.len(),
+        jobs.len() - todo.len(),
+        dir.display(),
+    );
+    let bar = if quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(jobs.len() as u64)
+    };
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{bar:40} {pos}/{len} runs [{elapsed_precise}, eta {eta}] {msg}",
+        )
+        .expect("valid template"),
+    );
+    bar.set_position((jobs.len() - todo.len()) as u64);
+    // One line per finished run: above the bar on a terminal, plain lines in a log.
+    let say = |line: String| {
+        if bar.is_hidden() {
+            eprintln!("{line}");
+        } else {
+            bar.println(line);
+        }
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(parallel)
+        .thread_name(|k| format!("scenario-{k}"))
+        .build()?;
+    let failures: Vec<String> = pool.install(|| {
+        todo.par_iter()
+            .filter_map(|(name, scene)| {
+                let t = Instant::now();
+                let run = job::run(scene, &mut job::Silent)
+                    .map_err(anyhow::Error::from)
+                    .and_then(|out| {
+                        output::write_run(&dir.join(name), scene, &out, t.elapsed().as_secs_f64())?;
+                        Ok(out)
+                    });
+                bar.inc(1);
+                match run {
+                    Ok(out) => {
+                        let r = &out.results;
+                        say(format!(
+                            "{name}: UCS {:.1} MPa, E {:.2} GPa, CIS {}, cracks {}/{} matrix, {}/{} joint, {} particles ({:.0} s)",
+                            r.ucs / MPA,
+                            r.young_tangent / 1e9,
+                            r.cis.map(|v| format!("{:.1} MPa", v / MPA)).unwrap_or("-".into()),
+                            r.cracks_tensile,
+                            r.cracks_shear,
+                            r.cracks_joint_tensile,
+                            r.cracks_joint_shear,
+                            out.specimen.model.particles.len(),
+                            t.elapsed().as_secs_f64()
+                        ));
+                        None
+                    }
+                    Err(e) => Some(format!("{name}: {e:#}")),
+                }
+            })
+            .collect()
+    });
+    bar.finish_and_clear();
+    if !failures.is_empty() {
+        anyhow::bail!("{} runs failed:\n{}", failures.len(), failures.join("\n"));
+    }
+    Ok(())
+}

@@ -1,0 +1,226 @@
+//! `rockdem run`: one test from a scene, with checkpoints, resume, frames and the failure picture.
+
+use super::progress::RunMonitor;
+use super::*;
+use anyhow::Result;
+use rockdem::app::render::files::{write_picture, FAILURE_FILE};
+use rockdem::app::render::frames::FrameWriter;
+use rockdem::app::render::Style;
+use rockdem::io::checkpoint;
+use rockdem::io::output::{self, Staging};
+use rockdem::lab_test::job::{self, JobError};
+use rockdem::scene::{Scene, MPA};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+#[derive(clap::Args)]
+pub struct RunCommand {
+    /// The scene file (RON).
+    pub scene: PathBuf,
+    /// Output folder.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Override the scene's seed.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Save a checkpoint of the running test to DIR.partial/checkpoint.bin every this many
+    /// seconds (0: never). Ctrl-C also saves one before stopping.
+    #[arg(long, default_value_t = 30.0)]
+    pub checkpoint_every_s: f64,
+    /// Continue the test saved in DIR.partial/checkpoint.bin (same scene and seed) instead of
+    /// starting over; the result is identical to an uninterrupted run.
+    #[arg(long)]
+    pub resume: bool,
+    /// Write a rendered frame every N test steps into DIR/frames (e.g. 500 for a few hundred
+    /// frames of the Heishan test). Rendering runs beside the solver, fed with snapshots.
+    #[arg(long, value_name = "N")]
+    pub frames: Option<u64>,
+    /// Write no pictures from the GPU (failure.png, frames): for machines without a driver.
+    #[arg(long)]
+    pub no_render: bool,
+    #[command(flatten)]
+    pub render: RenderArgs,
+}
+
+impl RunCommand {
+    pub fn run(&self, quiet: bool) -> Result<()> {
+        cmd_run(
+            &self.scene,
+            &self.out,
+            RunOptions {
+                seed: self.seed,
+                checkpoint_every_s: self.checkpoint_every_s,
+                resume: self.resume,
+                frames: self.frames,
+                style: (!self.no_render).then(|| self.render.style()),
+            },
+            quiet,
+        )
+    }
+}
+
+struct RunOptions {
+    seed: Option<u64>,
+    checkpoint_every_s: f64,
+    resume: bool,
+    frames: Option<u64>,
+    /// How to draw failure.png and frames; `None`: no pictures.
+    style: Option<Style>,
+}
+
+fn cmd_run(path: &Path, dir: &Path, opts: RunOptions, quiet: bool) -> Result<()> {
+    let mut scene = load_scene(path)?;
+    if let Some(s) = opts.seed {
+        scene.seed = s;
+    }
+    let checkpoint_path = Staging::staging_dir(dir).join("checkpoint.bin");
+    let start = if opts.resume {
+        Some(
+            checkpoint::load(&checkpoint_path, &scene)
+                .map_err(|e| InputError::Resume(e.to_string()))?,
+        )
+    } else {
+        None
+    };
+    // A fresh run clears what an older one left in DIR.partial; a resumed one keeps its frames.
+    let staging = if opts.resume {
+        Staging::reuse(dir)?
+    } else {
+        Staging::new(dir)?
+    };
+    let mut renderer = None;
+    let mut render_error = None;
+    if opts.style.is_some() {
+        match open_renderer() {
+            Ok(r) => renderer = Some(r),
+            Err(e) => render_error = Some(e),
+        }
+    }
+    let t0 = Instant::now();
+    let mut bar = RunMonitor::new(quiet, &scene.name);
+    let interrupt = Arc::new(AtomicBool::new(false));
+    {
+        let flag = interrupt.clone();
+        // A second Ctrl-C while the checkpoint is written ends the process the usual way.
+        let _ = ctrlc::set_handler(move || {
+            if flag.swap(true, Ordering::Relaxed) {
+                std::process::exit(130);
+            }
+        });
+    }
+    bar.interrupt = Some(interrupt);
+    bar.checkpoint = Some((
+        checkpoint_path.clone(),
+        if opts.checkpoint_every_s > 0.0 {
+            Duration::from_secs_f64(opts.checkpoint_every_s)
+        } else {
+            Duration::MAX
+        },
+    ));
+    if let (Some(n), Some(style)) = (opts.frames.filter(|&n| n > 0), &opts.style) {
+        if let Some(r) = renderer.take() {
+            let from_step = start.as_ref().map_or(0, |cp| cp.test.steps);
+            let writer =
+                FrameWriter::start(r, &staging.path("frames"), style.clone(), n, from_step)?;
+            bar.frames = Some((writer, n));
+        }
+    }
+    let result = job::run_from(&scene, start, &mut bar);
+    bar.finish();
+    if let Some((writer, _)) = bar.frames.take() {
+        match writer.finish() {
+            Ok((stats, r)) => {
+                if stats.frames > 0 {
+                    eprintln!(
+                        "{} frames in {}: {:.0} ms each to draw, {:.0} ms to write",
+                        stats.frames,
+                        dir.join("frames").display(),
+                        1e3 * stats.render_s / stats.frames as f64,
+                        1e3 * stats.write_s / stats.frames as f64
+                    );
+                }
+                renderer = Some(r);
+            }
+            Err(e) => render_error = Some(format!("frames: {e:#}")),
+        }
+    }
+    if let Err(JobError::Interrupted { step }) = &result {
+        eprintln!(
+            "interrupted at test step {step}; the test is saved in {}. Continue it with:\n  rockdem run {} --out {} --resume",
+            checkpoint_path.display(),
+            path.display(),
+            dir.display()
+        );
+    }
+    let out = result.map_err(InputError::from)?;
+    let wall_s = t0.elapsed().as_secs_f64();
+    for w in &out.warnings {
+        eprintln!("warning: {w}");
+    }
+    let written = output::write_run_into(staging, &scene, &out, wall_s)?;
+    if let (Some(r), Some(style)) = (renderer.as_mut(), &opts.style) {
+        let style = Style {
+            title: Some(
+                style
+                    .title
+                    .clone()
+                    .unwrap_or_else(|| picture_title(&scene, &out)),
+            ),
+            ..style.clone()
+        };
+        if let Err(e) = write_picture(r, &out.snapshot, &style, &written.join(FAILURE_FILE)) {
+            render_error = Some(format!("failure.png: {e:#}"));
+        }
+    }
+    let r = &out.results;
+    println!(
+        "{}: {} {:.1} MPa, E {:.2} GPa, ν {:.3}, CIS {}, CDS {}, cracks {} tensile / {} shear, {} particles, {} steps in {:.1} s ({:.2e} particle-steps/s)\nresults in {}",
+        scene.name,
+        match scene.loading.test {
+            rockdem::scene::TestKind::Ucs => "UCS",
+            rockdem::scene::TestKind::Brazilian => "peak F/(D·t)",
+            rockdem::scene::TestKind::Biaxial => "peak σ1",
+        },
+        r.ucs / MPA,
+        r.young_tangent / 1e9,
+        r.poisson,
+        r.cis.map(|v| format!("{:.1} MPa", v / MPA)).unwrap_or("-".into()),
+        r.cds.map(|v| format!("{:.1} MPa", v / MPA)).unwrap_or("-".into()),
+        r.cracks_tensile,
+        r.cracks_shear,
+        out.specimen.model.particles.len(),
+        out.record.steps,
+        wall_s,
+        out.particle_steps_per_s,
+        written.display()
+    );
+    if scene.loading.test == rockdem::scene::TestKind::Brazilian {
+        println!(
+            "Brazilian tensile strength 2F/(πDt) = {:.2} MPa",
+            output::brazilian_tensile_strength(out.results.ucs) / MPA
+        );
+    }
+    match render_error {
+        Some(e) => Err(PicturesMissing(e).into()),
+        None => Ok(()),
+    }
+}
+
+/// The title line of a run's failure picture: the scene and its headline result.
+fn picture_title(scene: &Scene, out: &job::JobOutcome) -> String {
+    let peak = out.results.ucs / MPA;
+    match scene.loading.test {
+        rockdem::scene::TestKind::Ucs => format!("{}: UCS {peak:.1} MPa", scene.name),
+        rockdem::scene::TestKind::Brazilian => format!(
+            "{}: σt {:.1} MPa",
+            scene.name,
+            output::brazilian_tensile_strength(out.results.ucs) / MPA
+        ),
+        rockdem::scene::TestKind::Biaxial => format!(
+            "{}: σ3 {:.0} MPa, peak σ1 {peak:.1} MPa",
+            scene.name, scene.loading.confining_stress_mpa
+        ),
+    }
+}
