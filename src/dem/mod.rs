@@ -5,5 +5,7 @@ pub mod contacts;
 pub mod joints;
 pub mod model;
 pub mod particles;
+pub mod servo;
 pub mod solver;
+pub mod stress;
 pub mod walls;

@@ -17,6 +17,7 @@
 
 use crate::dem::bonds::CrackKind;
 use crate::dem::model::Model;
+use crate::dem::servo::hold_walls;
 use crate::dem::solver::Solver;
 use crate::dem::walls::{ramped_speed, Servo, WallRole};
 use crate::lab_test::ae::Crack;
@@ -323,28 +324,6 @@ impl UcsTest {
             thickness: self.specimen.model.particles.thickness,
         }
     }
-}
-
-/// Sets the velocity of each wall in `slots` from the servo, with the loaded length `length`
-/// (× thickness) as its area; returns the mean compressive stress on them (of the last step), Pa.
-pub(crate) fn hold_walls(
-    model: &mut Model,
-    solver: &Solver,
-    slots: &[usize],
-    length: f64,
-    servo: &Servo,
-) -> f64 {
-    let area = length * model.particles.thickness;
-    let dt = model.dt;
-    let mut sum = 0.0;
-    for &k in slots {
-        let wall = model.walls[k];
-        let load = solver.wall_load(k);
-        let stress = load.stress(wall.normal, area);
-        sum += stress;
-        model.walls[k].vel = servo.velocity(&wall, stress, area, load.stiffness, dt);
-    }
-    sum / slots.len().max(1) as f64
 }
 
 /// Brings all four walls of a specimen that still has its side walls to the isotropic stress
