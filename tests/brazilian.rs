@@ -88,12 +88,12 @@ fn the_disc_splits_along_its_loaded_diameter() {
 }
 
 /// The self-test's disc (~380 grains of the built-in Heishan scene at ~1100 particles in the
-/// square, `gap::study::brazilian_disc`) at `seed`, with the jaws' friction `mu`.
+/// square, `gap::brazilian_disc`) at `seed`, with the jaws' friction `mu`.
 fn programme_disc(seed: u64, mu: f64) -> rockdem::lab_test::job::JobOutcome {
     let base = Scene::from_ron_str("Scene(version: 1)", "built-in").unwrap();
-    let mut s = rockdem::studies::gap::study::with_particles(&base, 1100);
+    let mut s = rockdem::studies::gap::with_particles(&base, 1100);
     s.seed = seed;
-    let mut s = rockdem::studies::gap::study::brazilian_disc(&s);
+    let mut s = rockdem::studies::gap::brazilian_disc(&s);
     s.loading.jaw_friction = mu;
     rockdem::lab_test::job::run(&s, &mut rockdem::lab_test::job::Silent).unwrap()
 }

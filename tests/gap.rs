@@ -220,7 +220,7 @@ fn the_reduced_selftest_scores_blind_cases() {
     };
     let (lib, case) = (packings("library_packings"), packings("case_packings"));
     assert_eq!(lib.1, lib.0 + 1);
-    let spacing = rockdem::studies::gap::study::MAX_SPECIMENS as u64 + 1;
+    let spacing = rockdem::studies::gap::MAX_SPECIMENS as u64 + 1;
     assert_eq!(case, (lib.0 + 100_000, lib.0 + 100_000 + spacing * 29 + 2));
     let correct = scoring.iter().filter(|c| c["correct"] == true).count();
     let top1 = report["top1_accuracy"].as_f64().unwrap();

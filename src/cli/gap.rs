@@ -37,9 +37,9 @@ impl GapCommand {
                 options,
             }) => {
                 let mut plan = if *quick {
-                    rockdem::studies::gap::study::SelftestPlan::quick()
+                    rockdem::studies::gap::SelftestPlan::quick()
                 } else {
-                    rockdem::studies::gap::study::SelftestPlan::full()
+                    rockdem::studies::gap::SelftestPlan::full()
                 };
                 plan.tuning = tuning.map_or(plan.tuning, |n| n as usize);
                 plan.scoring = scoring.map_or(plan.scoring, |n| n as usize);
@@ -95,14 +95,14 @@ pub enum GapAction {
         /// as 1/√specimens, so this says how much lab data a diagnosis needs. Case k's first
         /// specimens are the same runs at any count: a larger count reuses the smaller's.
         #[arg(long, value_parser = clap::value_parser!(u64)
-            .range(2..=rockdem::studies::gap::study::MAX_SPECIMENS as u64))]
+            .range(2..=rockdem::studies::gap::MAX_SPECIMENS as u64))]
         specimens: Option<u64>,
         #[command(flatten)]
         options: GapArgs,
     },
 }
 
-/// Settings of the gap diagnosis (defaults: `gap::study::GapOptions`).
+/// Settings of the gap diagnosis (defaults: `gap::GapOptions`).
 #[derive(clap::Args, Clone, Debug)]
 pub struct GapArgs {
     /// Seeds per configuration: the model's own spread, and how sharp each library point is
@@ -124,8 +124,8 @@ pub struct GapArgs {
 }
 
 impl GapArgs {
-    fn options(&self, quick: bool) -> Result<rockdem::studies::gap::study::GapOptions, InputError> {
-        let mut o = rockdem::studies::gap::study::GapOptions::default();
+    fn options(&self, quick: bool) -> Result<rockdem::studies::gap::GapOptions, InputError> {
+        let mut o = rockdem::studies::gap::GapOptions::default();
         if quick {
             o.seeds = 2;
             o.base_seeds = 2;
@@ -169,10 +169,10 @@ fn cmd_gap(
     lab: &Path,
     scene: &Path,
     dir: &Path,
-    options: &rockdem::studies::gap::study::GapOptions,
+    options: &rockdem::studies::gap::GapOptions,
     quiet: bool,
 ) -> Result<()> {
-    use rockdem::studies::gap::study::{run_gap, LabData};
+    use rockdem::studies::gap::{run_gap, LabData};
     let data = LabData::read(lab).map_err(|e| InputError::Lab(format!("{e:#}")))?;
     let base = load_scene(scene)?;
     // Calibration (≤ 5 iterations), the library (its configurations and 2 knob runs) and the
@@ -205,8 +205,8 @@ fn cmd_gap_selftest(
     scene: Option<&Path>,
     seed: Option<u64>,
     dir: &Path,
-    options: &rockdem::studies::gap::study::GapOptions,
-    plan: rockdem::studies::gap::study::SelftestPlan,
+    options: &rockdem::studies::gap::GapOptions,
+    plan: rockdem::studies::gap::SelftestPlan,
     quiet: bool,
 ) -> Result<()> {
     let mut base = match scene {
@@ -224,7 +224,7 @@ fn cmd_gap_selftest(
         bar.set_message(name.to_string());
     };
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    let report = rockdem::studies::gap::study::run_selftest(&base, dir, options, plan, &progress)?;
+    let report = rockdem::studies::gap::run_selftest(&base, dir, options, plan, &progress)?;
     bar.finish_and_clear();
     rockdem::studies::gap::report::write_selftest(dir, &report)?;
     println!(

@@ -1,0 +1,244 @@
+//! The library: the calibrated base and each effect at each grid strength over seeds, built
+//! from programme runs, with the paired-seed corrections.
+
+use super::effects::*;
+use super::observables::*;
+use super::programme::*;
+use super::residuals::*;
+use serde::{Deserialize, Serialize};
+
+/// One effect's library points along its axis (`Library::points`).
+pub(crate) struct AxisPoints<'a> {
+    pub(crate) means: Vec<(f64, &'a Observables)>,
+    pub(crate) sds: Vec<(f64, &'a Observables)>,
+}
+
+impl AxisPoints<'_> {
+    /// The axis range the points span (None below two points: nothing to fit).
+    pub(crate) fn span(&self) -> Option<(f64, f64)> {
+        (self.means.len() >= 2).then(|| (self.means[0].0, self.means[self.means.len() - 1].0))
+    }
+}
+
+/// The library: the calibrated base and each effect at each grid strength, over seeds.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Library {
+    pub base: Sample,
+    pub entries: Vec<(Effect, f64, Sample)>,
+    /// Change of each observable per unit ln(stiffness knob) and per unit ln(strength knob),
+    /// from one seed re-run with each knob × 1.25: how far re-calibration could move it.
+    pub sensitivity: Vec<(String, f64, f64)>,
+    /// Each run's departure from its configuration's mean, × √(s/(s − 1)) for s seeds (so that
+    /// their spread is the seed-to-seed one), over the configurations that keep the base's
+    /// particle size: samples of how the observables of one specimen scatter together.
+    #[serde(default)]
+    pub deviations: Vec<Observables>,
+}
+
+impl Library {
+    /// The effect's points along its axis, the base among them, sorted: the means and the sds
+    /// at each (what `interpolate` takes).
+    pub(crate) fn points(&self, effect: Effect) -> AxisPoints<'_> {
+        let mut points = vec![(effect.off(), &self.base)];
+        for (e, strength, sample) in &self.entries {
+            if *e == effect {
+                points.push((effect.axis(*strength), sample));
+            }
+        }
+        points.sort_by(|a, b| a.0.total_cmp(&b.0));
+        AxisPoints {
+            means: points.iter().map(|p| (p.0, &p.1.mean)).collect(),
+            sds: points.iter().map(|p| (p.0, &p.1.sd)).collect(),
+        }
+    }
+
+    /// How visible `effect` at `strength` is to a record with the uncertainties of `lab`: the
+    /// held-out χ² of the base against a noise-free record made with the effect (the library's
+    /// interpolated means). The naming rule asks an effect to undercut the base's score by
+    /// `Diagnosis::improvement_limit` after its own penalty (`Candidate::penalty`), so below
+    /// their sum an effect cannot be named even without noise.
+    pub fn expected_shift(
+        &self,
+        lab: &LabObservables,
+        calibrated: &[String],
+        effect: Effect,
+        strength: f64,
+    ) -> f64 {
+        let points = self.points(effect);
+        if points.span().is_none() {
+            return 0.0;
+        }
+        let record = LabObservables {
+            value: interpolate(&points.means, effect.axis(strength)),
+            sd: lab.sd.clone(),
+            specimens: lab.specimens.clone(),
+        };
+        chi2(&residuals(
+            &record,
+            &self.base.mean,
+            &self.base.sd,
+            self.base.n,
+            calibrated,
+            f64::INFINITY,
+        ))
+    }
+}
+
+/// The library from the runs of `library_jobs` (same order).
+pub fn library_from(runs: &[ProgrammeRun], seeds: LibrarySeeds) -> Library {
+    let layout = seeds.layout();
+    let base_range = layout[0].2.clone();
+    let base = sample_of(&runs[base_range.clone()]);
+    // The base over the seeds its paired entries share, and how far an entry's run follows the
+    // base's run on the same packing.
+    let paired_range = base_range.start..base_range.start + seeds.seeds();
+    let paired = sample_of(&runs[paired_range.clone()]);
+    // Only needed when the paired entries run fewer seeds than the base.
+    let beta = if seeds.seeds() < seeds.base() {
+        follow_coefficients(runs, &layout, paired_range)
+    } else {
+        Observables::new()
+    };
+    let mut entries = Vec::new();
+    for (effect, strength, range) in &layout[1..] {
+        let effect = effect.expect("only the first configuration is the base");
+        let mut sample = sample_of(&runs[range.clone()]);
+        if range.len() < base.n {
+            for (name, m) in sample.mean.iter_mut() {
+                if let (Some(all), Some(same), Some(b)) =
+                    (base.mean.get(name), paired.mean.get(name), beta.get(name))
+                {
+                    *m += b * (all - same);
+                }
+            }
+        }
+        entries.push((effect, *strength, sample));
+    }
+    // One noise level per observable for every candidate, from the seed-to-seed variances of
+    // all the configurations: the median of each one's sample variance over the median of a
+    // sample variance's distribution (σ²·χ²(s−1)/(s−1): for s = 3 seeds the median is
+    // σ²·ln 2). The median, not the mean, because strong effects (Weibull m = 2, the coarsest
+    // resolution) widen the spread of their own configuration and would inflate everyone's noise.
+    // Median of χ²(d)/d (Wilson–Hilferty), the factor between a typical sample variance and σ².
+    let median_factor = |n: usize| (1.0 - 2.0 / (9.0 * n.saturating_sub(1).max(1) as f64)).powi(3);
+    let mut pooled = Observables::new();
+    for name in base.mean.keys() {
+        let v: Vec<f64> = std::iter::once(&base)
+            .chain(entries.iter().map(|e| &e.2))
+            .filter_map(|s| s.sd.get(name).map(|sd| sd * sd / median_factor(s.n)))
+            .collect();
+        if v.is_empty() {
+            continue;
+        }
+        pooled.insert(name.clone(), super::median(&v).sqrt());
+    }
+    let mut base = base;
+    base.sd = pooled.clone();
+    for e in &mut entries {
+        e.2.sd = pooled.clone();
+    }
+    let k = layout.last().map_or(0, |c| c.2.end);
+    let (a, b) = (&runs[k].observables, &runs[k + 1].observables);
+    let b0 = &runs[0].observables;
+    let ln = 1.25f64.ln();
+    let sensitivity = b0
+        .iter()
+        .filter_map(|(name, v0)| {
+            Some((
+                name.clone(),
+                (a.get(name)? - v0) / ln,
+                (b.get(name)? - v0) / ln,
+            ))
+        })
+        .collect();
+    Library {
+        base,
+        entries,
+        sensitivity,
+        deviations: library_deviations(runs, &layout),
+    }
+}
+
+/// Per observable, the control-variate coefficient of the paired entries: the regression slope
+/// of an entry's run on the base's run of the same packing, Σ(e − ē)(b − b̄)/Σ(b − b̄)², pooled
+/// over every paired configuration, within [0, 1]. An entry's mean is corrected by β × (the
+/// base's mean over all its seeds − over the paired ones): with β = 1 the entry's change from
+/// the base is carried onto the better base mean, with β = 0 its own mean is kept. Bonded
+/// packings fail chaotically (a small change of the bonds reroutes the failure path), so β is
+/// well below 1 for most observables, and a fixed β = 1 would add more noise than it removes.
+fn follow_coefficients(
+    runs: &[ProgrammeRun],
+    layout: &[(Option<Effect>, f64, std::ops::Range<usize>)],
+    paired: std::ops::Range<usize>,
+) -> Observables {
+    let base = observables(&runs[paired.clone()]);
+    let mut sums: std::collections::BTreeMap<&str, (f64, f64)> = Default::default();
+    if paired.len() < 2 {
+        return Observables::new();
+    }
+    for (effect, _, range) in layout {
+        let partnered = !matches!(effect, None | Some(Effect::Resolution));
+        if !partnered || range.len() != paired.len() {
+            continue;
+        }
+        let entry = observables(&runs[range.clone()]);
+        for name in base[0].keys() {
+            let pairs: Option<Vec<(f64, f64)>> = entry
+                .iter()
+                .zip(&base)
+                .map(|(e, b)| Some((*e.get(name)?, *b.get(name)?)))
+                .collect();
+            let Some(pairs) =
+                pairs.filter(|p| p.iter().all(|(e, b)| e.is_finite() && b.is_finite()))
+            else {
+                continue;
+            };
+            let n = pairs.len() as f64;
+            let (em, bm) = (
+                pairs.iter().map(|p| p.0).sum::<f64>() / n,
+                pairs.iter().map(|p| p.1).sum::<f64>() / n,
+            );
+            let s = sums.entry(name.as_str()).or_default();
+            for (e, b) in &pairs {
+                s.0 += (e - em) * (b - bm);
+                s.1 += (b - bm) * (b - bm);
+            }
+        }
+    }
+    sums.into_iter()
+        .filter(|(_, (_, vb))| *vb > 0.0)
+        .map(|(name, (c, vb))| (name.to_string(), (c / vb).clamp(0.0, 1.0)))
+        .collect()
+}
+
+/// Each library run's departure from its configuration's mean × √(s/(s − 1)) for s seeds, over
+/// the configurations of the base's particle size (`Library::deviations`).
+fn library_deviations(
+    runs: &[ProgrammeRun],
+    layout: &[(Option<Effect>, f64, std::ops::Range<usize>)],
+) -> Vec<Observables> {
+    let mut out = Vec::new();
+    for (effect, _, range) in layout {
+        let s = range.len();
+        if *effect == Some(Effect::Resolution) || s < 2 {
+            continue;
+        }
+        let f = (s as f64 / (s - 1) as f64).sqrt();
+        let group = observables(&runs[range.clone()]);
+        for run in &group {
+            let d = run
+                .iter()
+                .filter_map(|(name, v)| {
+                    let vals: Vec<f64> =
+                        group.iter().filter_map(|g| g.get(name).copied()).collect();
+                    (vals.len() == s).then(|| {
+                        let mean = vals.iter().sum::<f64>() / s as f64;
+                        (name.clone(), (v - mean) * f)
+                    })
+                })
+                .collect();
+            out.push(d);
+        }
+    }
+    out
+}

@@ -1,0 +1,349 @@
+//! The laboratory programme on the model (UCS, Brazilian, confined tests over seeds), each
+//! programme run cached as JSON under `DIR/runs/` by a key of its scene, so a killed `gap` or
+//! `gap selftest` resumes without redoing finished runs; and the library's jobs and seeds.
+
+use super::effects::*;
+use super::observables::*;
+use super::residuals::*;
+use crate::io::lab::MapCrack;
+use crate::lab_test::job;
+use crate::scene::{Scene, TestKind, MPA};
+use crate::studies::calibrate::scaled;
+use anyhow::{Context, Result};
+use serde::{Deserialize, Serialize};
+use std::path::PathBuf;
+
+/// How the diagnosis runs the model.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct GapOptions {
+    /// Seeds per configuration (the model's own spread comes from them).
+    pub seeds: usize,
+    /// Seeds of the base and of the resolution entries; raised to `seeds` if below it
+    /// (`LibrarySeeds::new`).
+    #[serde(default)]
+    pub base_seeds: usize,
+    /// Particles per UCS specimen, about (Rmin follows); None keeps the scene's.
+    pub particles: Option<usize>,
+    /// Programmes run at the same time.
+    pub parallel: usize,
+    pub thresholds: Thresholds,
+}
+
+impl GapOptions {
+    pub fn library_seeds(&self) -> LibrarySeeds {
+        LibrarySeeds::new(self.seeds, self.base_seeds)
+    }
+}
+
+impl Default for GapOptions {
+    fn default() -> Self {
+        Self {
+            // 12 each: bonded packings fail chaotically, so an entry's runs hardly follow the
+            // base's on the same packings, and each library point's mean carries its own seed
+            // noise; seed 6 of the self-test gave 37 % top-1 with 3 seeds, 60 % with 8, 70 %
+            // with 12 (README).
+            seeds: 12,
+            base_seeds: 12,
+            particles: Some(1100),
+            parallel: 2,
+            thresholds: Thresholds::default(),
+        }
+    }
+}
+
+/// Which tests the programme holds.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Programme {
+    pub brazilian: bool,
+    /// σ3/UCS of the confined test, if one.
+    pub confinement_ratio: Option<f64>,
+}
+
+/// What one programme run gives: the observables, the UCS curve (strain, Pa) and crack map.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct ProgrammeRun {
+    pub observables: Observables,
+    pub curve: Vec<(f64, f64)>,
+    pub cracks: Vec<MapCrack>,
+    pub particles: usize,
+    pub wall_s: f64,
+    /// `run_key` of the scene and programme it ran: a cached run is reused only for the same.
+    #[serde(default)]
+    pub key: u64,
+}
+
+impl ProgrammeRun {
+    /// Recomputes the observables derived from the stored curve and crack map, so that a run
+    /// cached by a build that knew fewer of them serves a build that knows more.
+    pub fn refresh_derived(&mut self) {
+        super::curve_observables(&self.curve, &mut self.observables);
+        super::crack_observables(&self.cracks, &mut self.observables);
+    }
+}
+
+/// The observables of each run.
+pub(crate) fn observables(runs: &[ProgrammeRun]) -> Vec<&Observables> {
+    runs.iter().map(|r| &r.observables).collect()
+}
+
+/// Mean and spread of the runs' observables.
+pub(crate) fn sample_of(runs: &[ProgrammeRun]) -> Sample {
+    Sample::of(&observables(runs))
+}
+
+/// The band of the deviatoric stress, as fractions of its peak, that the confined test's
+/// Poisson's ratio is read over (`confined_poisson`).
+pub const CONFINED_POISSON_BAND: (f64, f64) = (0.05, 0.2);
+
+/// What a programme run measures, in versions: a cached run of an older one lacks observables
+/// that cannot be derived from what it stored (2: the confined test's Poisson's ratio).
+const PROGRAMME_VERSION: u32 = 2;
+
+/// A fingerprint of what a programme run depends on (FNV-1a over the programme version, scene
+/// and programme as JSON), so that a cache entry under a reused name is never taken for a
+/// different run.
+pub fn run_key(scene: &Scene, p: &Programme) -> u64 {
+    let text = serde_json::to_string(&(PROGRAMME_VERSION, scene, p)).expect("scenes serialise");
+    text.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| {
+        (h ^ b as u64).wrapping_mul(0x0100_0000_01b3)
+    })
+}
+
+/// The scene with about `particles` disks in its specimen (Rmin from the area, as the REV
+/// study does it).
+pub fn with_particles(scene: &Scene, particles: usize) -> Scene {
+    let mut s = scene.clone();
+    let sp = &mut s.specimen;
+    sp.r_min_m = (sp.width_m * sp.height_m * (1.0 - sp.porosity)
+        / (particles as f64 * std::f64::consts::PI * 1.805))
+        .sqrt();
+    s
+}
+
+/// The programme's Brazilian test of `scene`: a disc of the specimen's width, half the platen
+/// speed, `BRAZILIAN_STOP_FRACTION`; the same seed and material.
+pub fn brazilian_disc(scene: &Scene) -> Scene {
+    let mut b = scene.clone();
+    b.loading.test = TestKind::Brazilian;
+    b.specimen.height_m = b.specimen.width_m;
+    b.loading.platen_velocity_m_s *= 0.5;
+    b.loading.stop_fraction = crate::scene::BRAZILIAN_STOP_FRACTION;
+    b
+}
+
+/// Runs the programme on `scene`: the UCS test, then the Brazilian disc (`brazilian_disc`) and
+/// the confined test at σ3 = ratio × this run's UCS, each on its own specimen of the same seed
+/// and material.
+pub fn run_programme(scene: &Scene, p: &Programme) -> Result<ProgrammeRun> {
+    let t0 = std::time::Instant::now();
+    let mut ucs_scene = scene.clone();
+    ucs_scene.loading.test = TestKind::Ucs;
+    let out = job::run(&ucs_scene, &mut job::Silent)?;
+    let r = &out.results;
+    let ucs = r.ucs;
+    let mut o = Observables::new();
+    o.insert("ucs_mpa".into(), ucs / MPA);
+    o.insert("young_gpa".into(), r.young_tangent / 1e9);
+    o.insert("poisson".into(), r.poisson);
+    if let Some(v) = r.cis {
+        o.insert("ci_ratio".into(), v / ucs);
+    }
+    if let Some(v) = r.cds {
+        o.insert("cd_ratio".into(), v / ucs);
+    }
+    if let Some(v) = r.ae_peak_stress_pre_peak {
+        o.insert("ae_peak_ratio".into(), v / ucs);
+    }
+    let curve: Vec<(f64, f64)> = out
+        .record
+        .curve
+        .iter()
+        .map(|c| (c.strain_axial, c.stress))
+        .collect();
+    super::curve_observables(&curve, &mut o);
+    let pattern = crate::io::output::failure_pattern(&out);
+    let size = pattern.hi - pattern.lo;
+    let cracks: Vec<MapCrack> = pattern
+        .cracks
+        .iter()
+        .filter(|c| !c.kind.on_joint())
+        .map(|c| MapCrack {
+            x: (c.pos.x - pattern.lo.x) / size.x,
+            y: (c.pos.y - pattern.lo.y) / size.y,
+            angle_deg: c.angle_deg,
+            tensile: c.kind == crate::dem::bonds::CrackKind::Tensile,
+            specimen: 0,
+        })
+        .collect();
+    super::crack_observables(&cracks, &mut o);
+    if p.brazilian {
+        let out = job::run(&brazilian_disc(scene), &mut job::Silent)?;
+        let st = crate::io::output::brazilian_tensile_strength(out.results.ucs);
+        o.insert("tensile_ratio".into(), st / ucs);
+    }
+    if let Some(ratio) = p.confinement_ratio {
+        let mut c = scene.clone();
+        c.loading.test = TestKind::Biaxial;
+        let s3 = ratio * ucs;
+        c.loading.confining_stress_mpa = s3 / MPA;
+        let out = job::run(&c, &mut job::Silent)?;
+        o.insert("confinement_gain".into(), (out.results.ucs - ucs) / s3);
+        let (lo, hi) = CONFINED_POISSON_BAND;
+        if let Some(nu) =
+            crate::lab_test::measurement::poisson_in_deviator_band(&out.record.curve, lo, hi)
+        {
+            o.insert("confined_poisson".into(), nu);
+        }
+    }
+    Ok(ProgrammeRun {
+        observables: o,
+        curve,
+        cracks,
+        particles: out.specimen.model.particles.len(),
+        wall_s: t0.elapsed().as_secs_f64(),
+        key: run_key(scene, p),
+    })
+}
+
+/// Runs named programmes in parallel, each cached in `dir/runs/NAME.json`.
+pub struct Runner<'a> {
+    pub dir: PathBuf,
+    pub parallel: usize,
+    /// Called with each finished run's name (for a progress bar).
+    pub progress: &'a (dyn Fn(&str) + Sync),
+}
+
+impl Runner<'_> {
+    pub fn run_all(&self, jobs: &[(String, Scene, Programme)]) -> Result<Vec<ProgrammeRun>> {
+        use rayon::prelude::*;
+        let runs = self.dir.join("runs");
+        std::fs::create_dir_all(&runs)
+            .with_context(|| format!("cannot create {}", runs.display()))?;
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(self.parallel.max(1))
+            .build()?;
+        pool.install(|| {
+            jobs.par_iter()
+                .map(|(name, scene, p)| {
+                    let path = runs.join(format!("{name}.json"));
+                    if let Ok(text) = std::fs::read_to_string(&path) {
+                        if let Ok(mut run) = serde_json::from_str::<ProgrammeRun>(&text) {
+                            if run.key == run_key(scene, p) {
+                                run.refresh_derived();
+                                (self.progress)(name);
+                                return Ok(run);
+                            }
+                        }
+                    }
+                    let run = run_programme(scene, p).with_context(|| format!("run {name}"))?;
+                    // Written whole, then renamed: a killed run leaves no half file.
+                    let tmp = path.with_extension("json.partial");
+                    std::fs::write(&tmp, serde_json::to_string(&run)?)?;
+                    std::fs::rename(&tmp, &path)?;
+                    (self.progress)(name);
+                    Ok(run)
+                })
+                .collect()
+        })
+    }
+}
+
+/// The seed of seed index `k` of a configuration (the same for every configuration, so that
+/// library entries differ from the base by their effect, not by their packings).
+pub(crate) fn seed_of(base: &Scene, k: usize) -> u64 {
+    base.seed.wrapping_add(k as u64)
+}
+
+/// How many seeds each library configuration runs. The base runs `base`: its mean is the level
+/// every case is judged against, and its error is shared by every candidate and every record.
+/// An entry that keeps the base's packings runs `seeds`, the base's first `seeds`; when that is
+/// fewer than the base's, its mean is corrected toward the base's better one by how far its
+/// runs follow the base's (`follow_coefficients`). A resolution entry is a new packing with no
+/// partner, so it runs `base`. By default both are 12 (`GapOptions`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LibrarySeeds {
+    seeds: usize,
+    base: usize,
+}
+
+impl LibrarySeeds {
+    /// `seeds` per paired entry, `base` (raised to `seeds` if below it) for the base and the
+    /// resolution entries: the paired entries run the base's first packings, so the base needs
+    /// at least as many.
+    pub fn new(seeds: usize, base: usize) -> Self {
+        Self {
+            seeds,
+            base: base.max(seeds),
+        }
+    }
+
+    /// Seeds of a paired entry.
+    pub fn seeds(self) -> usize {
+        self.seeds
+    }
+
+    /// Seeds of the base and of the resolution entries.
+    pub fn base(self) -> usize {
+        self.base
+    }
+
+    /// The seeds of a configuration (None: the base).
+    pub fn of(self, effect: Option<Effect>) -> usize {
+        match effect {
+            None | Some(Effect::Resolution) => self.base,
+            Some(_) => self.seeds,
+        }
+    }
+
+    /// The configurations in job order — the base, then each effect at each grid strength —
+    /// with the range of their runs; the two sensitivity runs follow them.
+    pub fn layout(self) -> Vec<(Option<Effect>, f64, std::ops::Range<usize>)> {
+        let mut out = Vec::new();
+        let mut k = 0;
+        let configs = std::iter::once((None, 0.0)).chain(
+            Effect::ALL
+                .iter()
+                .flat_map(|e| e.grid().map(move |g| (Some(*e), g))),
+        );
+        for (effect, strength) in configs {
+            let n = self.of(effect);
+            out.push((effect, strength, k..k + n));
+            k += n;
+        }
+        out
+    }
+
+    /// Programmes the library runs, the two sensitivity runs included.
+    pub fn runs(self) -> usize {
+        self.layout().last().map_or(0, |c| c.2.end) + 2
+    }
+}
+
+/// The library jobs: the base, each effect at each grid strength, and the two sensitivity runs.
+pub fn library_jobs(
+    base: &Scene,
+    p: &Programme,
+    seeds: LibrarySeeds,
+) -> Vec<(String, Scene, Programme)> {
+    let mut jobs = Vec::new();
+    for (effect, strength, range) in seeds.layout() {
+        for k in 0..range.len() {
+            let (mut s, name) = match effect {
+                None => (base.clone(), format!("base_s{k}")),
+                Some(e) => (
+                    e.apply(base, strength),
+                    format!("{}_{strength}_s{k}", e.name()),
+                ),
+            };
+            s.seed = seed_of(base, k);
+            jobs.push((name, s, *p));
+        }
+    }
+    let mut a = scaled(base, 1.25, 1.0);
+    a.seed = seed_of(base, 0);
+    jobs.push(("knob_stiffness_s0".into(), a, *p));
+    let mut b = scaled(base, 1.0, 1.25);
+    b.seed = seed_of(base, 0);
+    jobs.push(("knob_strength_s0".into(), b, *p));
+    jobs
+}

@@ -1,0 +1,231 @@
+//! gap.json and gap.md.
+
+use super::plots::*;
+use crate::studies::gap::diagnosis::*;
+use crate::studies::gap::*;
+use anyhow::Result;
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// Normalised curve: (ε·E/UCS, σ/UCS) with E the 40–60 % tangent.
+pub fn normalised(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
+    let peak = points.iter().map(|p| p.1).fold(0.0, f64::max);
+    if peak <= 0.0 {
+        return Vec::new();
+    }
+    let k = points.iter().position(|p| p.1 == peak).unwrap_or(0);
+    let w: Vec<(f64, f64)> = points[..=k]
+        .iter()
+        .copied()
+        .filter(|p| p.1 >= 0.4 * peak && p.1 <= 0.6 * peak)
+        .collect();
+    if w.len() < 2 {
+        return Vec::new();
+    }
+    let young = crate::lab_test::measurement::slope(&w);
+    points
+        .iter()
+        .map(|p| (p.0 * young / peak, p.1 / peak))
+        .collect()
+}
+
+fn verdict_sentence(r: &GapReport) -> String {
+    let d = &r.diagnosis;
+    let beyond: Vec<String> = d
+        .before
+        .iter()
+        .filter(|x| x.beyond_noise)
+        .map(|x| {
+            format!(
+                "{} ({}, z = {:+.1}{})",
+                x.observable,
+                x.stage,
+                x.z,
+                if x.structural == Some(true) {
+                    ", structural"
+                } else {
+                    ""
+                }
+            )
+        })
+        .collect();
+    // No single residual beyond noise: the largest ones, which together make the gap.
+    let beyond = if beyond.is_empty() {
+        let mut held: Vec<_> = d.before.iter().filter(|x| !x.calibration).collect();
+        held.sort_by(|a, b| b.z.abs().total_cmp(&a.z.abs()));
+        let largest: Vec<String> = held
+            .iter()
+            .take(3)
+            .map(|x| format!("{} ({}, z = {:+.1})", x.observable, x.stage, x.z))
+            .collect();
+        vec![format!(
+            "no single observable beyond noise but several together — largest {}",
+            largest.join(", ")
+        )]
+    } else {
+        beyond
+    };
+    match d.verdict {
+        Verdict::NoSignificantGap => format!(
+            "No significant gap: on the {} held-out observable(s) the calibrated model stays within the noise of the lab and of its own seeds (every |z| ≤ {}, held-out χ² {:.1} within its limit {:.1}).",
+            d.held_out, fmt(d.z_limit), r.chi2_before, d.chi2_limit
+        ),
+        Verdict::Effect { effect, strength } => format!(
+            "The calibrated model departs from the lab in {}. Best explained by **{}** ({} = {:.3}): held-out χ² {:.1} → {:.1}{}.",
+            beyond.join(", "),
+            effect.name(),
+            effect.parameter(),
+            strength,
+            r.chi2_before,
+            r.chi2_after_fit.unwrap_or(f64::NAN),
+            r.chi2_after_rerun
+                .map(|c| format!(" (re-run re-calibrated: {c:.1})"))
+                .unwrap_or_default()
+        ),
+        Verdict::Unexplained => format!(
+            "The calibrated model departs from the lab in {}, and no effect of the library explains it within the noise: **unexplained**.",
+            beyond.join(", ")
+        ),
+    }
+}
+
+fn fmt(v: f64) -> String {
+    if v.abs() >= 100.0 {
+        format!("{v:.1}")
+    } else if v.abs() >= 1.0 {
+        format!("{v:.2}")
+    } else {
+        format!("{v:.3}")
+    }
+}
+
+/// gap.json, gap.md, residuals.png, ranking.png, curves.png into `dir`.
+pub fn write_gap(dir: &Path, r: &GapReport) -> Result<()> {
+    crate::io::output::write_json(&dir.join("gap.json"), r)?;
+    residuals_png(&dir.join("residuals.png"), r)?;
+    ranking_png(&dir.join("ranking.png"), &r.diagnosis)?;
+    curves_png(&dir.join("curves.png"), &r.curves)?;
+    let d = &r.diagnosis;
+    let mut md = String::new();
+    writeln!(md, "# Sim-to-real gap: {} against {}\n", r.lab, r.scene)?;
+    writeln!(
+        md,
+        "**Verdict: {}** (confidence {:.2}). {}\n",
+        d.verdict.label(),
+        d.confidence,
+        verdict_sentence(r)
+    )?;
+    writeln!(md, "## Where: residuals of the calibrated base model\n")?;
+    writeln!(
+        md,
+        "z = (model − lab)/√((σ_lab² + σ_model²)/m + σ_model²/n): σ_lab the lab's per-specimen sd, m the specimens its value averages, σ_model the model's seed-to-seed spread, n = {} seeds of the base ({} for each effect, on the base's packings; curve stages: medians, m and n what a median of that many is worth). Beyond noise when |z| > {} ({} for one observable, corrected for the {} judged together). \"Structural\": moving the calibration knobs within ±2 sd of the lab's UCS and E cannot remove it. The calibration rows show how close the calibrated model came.\n",
+        r.base_seeds,
+        r.seeds,
+        fmt(d.z_limit),
+        d.thresholds.z_significant,
+        d.held_out
+    )?;
+    writeln!(
+        md,
+        "| observable | stage / region | lab | model | z | beyond noise | structural |"
+    )?;
+    writeln!(md, "|---|---|---|---|---|---|---|")?;
+    for x in &d.before {
+        writeln!(
+            md,
+            "| {}{} | {} | {} ± {} | {} ± {} | {:+.2} | {} | {} |",
+            x.observable,
+            if x.calibration {
+                " (calibrated on)"
+            } else {
+                ""
+            },
+            x.stage,
+            fmt(x.lab),
+            fmt(x.lab_sd),
+            fmt(x.sim),
+            fmt(x.sim_sd),
+            x.z,
+            if x.beyond_noise { "**yes**" } else { "no" },
+            match x.structural {
+                Some(true) => "yes",
+                Some(false) => "no (tuning)",
+                None => "",
+            }
+        )?;
+    }
+    writeln!(md, "\n![residuals](residuals.png)\n")?;
+    writeln!(md, "## Which effect: candidates, best first\n")?;
+    writeln!(
+        md,
+        "Each effect fitted at its best strength (interpolated in the library); score = χ² + the effect's penalty (twice what fitting its strength takes off χ² on average on records without an effect: its effective number of parameters × 2, as in Akaike's criterion); weight = Akaike weight. An effect is named only if it undercuts the base's score by more than {} — what the best effect does on all but {:.0} % of {} simulated records without an effect, with this record's uncertainties — and leaves no residual beyond noise.\n",
+        fmt(d.improvement_limit),
+        100.0 * d.thresholds.false_alarm,
+        NULL_RECORDS
+    )?;
+    writeln!(
+        md,
+        "| candidate | fitted strength | χ² held out | penalty | score | weight | why it would matter |"
+    )?;
+    writeln!(md, "|---|---|---|---|---|---|---|")?;
+    for c in &d.ranking {
+        writeln!(
+            md,
+            "| {} | {} | {:.1} | {:.2} | {:.1} | {:.3} | {} |",
+            c.effect.map(|e| e.name()).unwrap_or("base (no effect)"),
+            c.effect
+                .zip(c.strength)
+                .map(|(e, s)| format!("{} = {s:.3}", e.parameter()))
+                .unwrap_or_default(),
+            c.chi2,
+            c.penalty,
+            c.score,
+            c.weight,
+            c.effect.map(|e| e.explanation()).unwrap_or("")
+        )?;
+    }
+    writeln!(md, "\n![ranking](ranking.png)\n")?;
+    if let Some(after) = &r.after {
+        writeln!(
+            md,
+            "## How far it shrinks: the winner re-run and re-calibrated\n"
+        )?;
+        writeln!(md, "| observable | lab | before (z) | after (z) |")?;
+        writeln!(md, "|---|---|---|---|")?;
+        for a in after {
+            let b = d.before.iter().find(|b| b.observable == a.observable);
+            writeln!(
+                md,
+                "| {} | {} | {} ({:+.2}) | {} ({:+.2}) |",
+                a.observable,
+                fmt(a.lab),
+                b.map(|b| fmt(b.sim)).unwrap_or_default(),
+                b.map(|b| b.z).unwrap_or(f64::NAN),
+                fmt(a.sim),
+                a.z
+            )?;
+        }
+        writeln!(md)?;
+    }
+    writeln!(md, "![curves](curves.png)\n")?;
+    writeln!(md, "## Settings\n")?;
+    writeln!(
+        md,
+        "Lab record `{}`; scene `{}` at ~{} particles, {} seeds ({} for the base and the resolution entries); {} programme runs in {:.0} s. Calibration on UCS and E: {} iteration(s), {}.",
+        r.lab_file,
+        r.scene,
+        r.particles,
+        r.seeds,
+        r.base_seeds,
+        r.runs,
+        r.wall_s,
+        r.calibration.len(),
+        if r.calibration_converged {
+            "converged within 3 %"
+        } else {
+            "not converged (best iteration taken)"
+        }
+    )?;
+    std::fs::write(dir.join("gap.md"), md)?;
+    Ok(())
+}
