@@ -104,3 +104,59 @@ fn reset_starts_over_and_parameters_change_mid_run() {
     assert_eq!(s.step, 0);
     assert!(s.cracks.is_empty());
 }
+
+/// The GUI's AE-against-stress plot and `ae_stress.csv` are one function of one crack log: the
+/// curves the window grows from a live run's events, played to the end, give exactly the bins
+/// the batch run writes into `ae_stress.csv`.
+#[test]
+fn the_gui_ae_plot_is_ae_stress_csv() {
+    use rockdem::app::gui::state::Curves;
+    let scene = small();
+    let batch = rockdem::lab_test::job::run(&scene, &mut rockdem::lab_test::job::Silent).unwrap();
+    let dir = std::env::temp_dir().join(format!("rockdem-ae-agree-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let csv = dir.join("ae_stress.csv");
+    rockdem::io::output::write_ae_per_stress(&csv, &batch).unwrap();
+    let written: Vec<(String, String, usize)> = std::fs::read_to_string(&csv)
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            (f[0].to_string(), f[1].to_string(), f[2].parse().unwrap())
+        })
+        .collect();
+    std::fs::remove_dir_all(&dir).unwrap();
+
+    let run = LiveRun::start(scene);
+    let mut seen = Vec::new();
+    wait_for(&run, &mut seen, |e| matches!(e, Event::Ready { .. }));
+    run.send(Command::Play);
+    wait_for(&run, &mut seen, |e| matches!(e, Event::Finished(_)));
+    let mut curves = Curves::default();
+    for e in seen {
+        match e {
+            Event::Row(r) => curves.push_row(r),
+            Event::Cracks(c) => curves.push_cracks(&c),
+            _ => {}
+        }
+    }
+    let plotted: Vec<(String, String, usize)> = curves
+        .ae_per_stress()
+        .into_iter()
+        .map(|(lo, n)| {
+            let bin = rockdem::lab_test::ae::STRESS_BIN;
+            (
+                format!("{:.1}", lo / 1e6),
+                format!("{:.1}", (lo + bin) / 1e6),
+                n,
+            )
+        })
+        .collect();
+    assert!(
+        written.iter().map(|w| w.2).sum::<usize>() > 10,
+        "{written:?}"
+    );
+    assert_eq!(plotted, written);
+}

@@ -37,6 +37,7 @@ pub enum CrackKind {
 }
 
 impl CrackKind {
+    /// The name in files (`cracks.csv`, summary.json keys): `joint_tensile`.
     pub fn name(self) -> &'static str {
         match self {
             CrackKind::Tensile => "tensile",
@@ -54,6 +55,32 @@ impl CrackKind {
         CrackKind::JointShear,
     ];
 
+    /// The kind of a file name (`name`), if it is one.
+    pub fn from_name(name: &str) -> Option<CrackKind> {
+        CrackKind::ALL.into_iter().find(|k| k.name() == name)
+    }
+
+    /// The words in legends and panels: `joint tensile`.
+    pub fn label(self) -> &'static str {
+        match self {
+            CrackKind::Tensile => "tensile",
+            CrackKind::Shear => "shear",
+            CrackKind::JointTensile => "joint tensile",
+            CrackKind::JointShear => "joint shear",
+        }
+    }
+
+    /// The name on the command line (`--layers`): `joint-tensile`.
+    pub fn layer_name(self) -> &'static str {
+        match self {
+            CrackKind::Tensile => "tensile",
+            CrackKind::Shear => "shear",
+            CrackKind::JointTensile => "joint-tensile",
+            CrackKind::JointShear => "joint-shear",
+        }
+    }
+
+    /// The position in `ALL`, and in every per-kind table and count column.
     pub fn index(self) -> usize {
         self as usize
     }

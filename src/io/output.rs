@@ -393,7 +393,7 @@ pub fn write_ae_per_stress(path: &Path, out: &JobOutcome) -> Result<()> {
     let mut w =
         csv::Writer::from_path(path).with_context(|| format!("cannot write {}", path.display()))?;
     w.write_record(["stress_from_mpa", "stress_to_mpa", "events"])?;
-    let bin = 5.0 * MPA;
+    let bin = crate::lab_test::ae::STRESS_BIN;
     for (lo, events) in
         crate::lab_test::ae::rate_per_stress(&out.record.cracks, out.results.peak_step, bin)
     {
@@ -435,12 +435,7 @@ pub fn read_pattern(run: &Path) -> Result<(FailurePattern, Vec<Joint>, f64)> {
     let mut r = csv::Reader::from_path(run.join("cracks.csv"))?;
     for rec in r.records() {
         let rec = rec?;
-        let kind = match &rec[3] {
-            "tensile" => CrackKind::Tensile,
-            "shear" => CrackKind::Shear,
-            "joint_tensile" => CrackKind::JointTensile,
-            _ => CrackKind::JointShear,
-        };
+        let kind = CrackKind::from_name(&rec[3]).unwrap_or(CrackKind::JointShear);
         cracks.push(CrackMark {
             pos: glam::DVec2::new(rec[1].parse()?, rec[2].parse()?),
             angle_deg: rec[4].parse()?,

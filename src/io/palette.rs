@@ -14,17 +14,6 @@ pub fn crack_rgb(kind: CrackKind) -> [u8; 3] {
     }
 }
 
-/// Short names of the crack kinds, in `snapshot::kind_index` order.
-pub const CRACK_NAMES: [&str; 4] = ["tensile", "shear", "joint tensile", "joint shear"];
-
-/// Crack kinds in `snapshot::kind_index` order.
-pub const CRACK_KINDS: [CrackKind; 4] = [
-    CrackKind::Tensile,
-    CrackKind::Shear,
-    CrackKind::JointTensile,
-    CrackKind::JointShear,
-];
-
 const SETS: [[u8; 3]; 6] = [
     [200, 40, 40],
     [30, 110, 200],

@@ -97,7 +97,11 @@ pub fn rate_per_window(
     out
 }
 
-/// Pre-peak events per stress bin of width `bin` (Pa): (bin lower edge, events).
+/// The width of the AE-against-stress bins (`ae_stress.csv`, the GUI's AE plot): 5 MPa.
+pub const STRESS_BIN: f64 = 5.0 * crate::scene::MPA;
+
+/// Pre-peak events per stress bin of width `bin` (Pa): (bin lower edge, events). A crack counts
+/// before the peak when it broke at or before the step of the peak row.
 pub fn rate_per_stress(cracks: &[Crack], peak_step: u64, bin: f64) -> Vec<(f64, usize)> {
     let pre: Vec<&Crack> = cracks.iter().filter(|c| c.step <= peak_step).collect();
     let top = pre.iter().map(|c| c.stress).fold(0.0, f64::max);

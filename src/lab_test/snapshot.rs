@@ -243,19 +243,9 @@ impl Snapshot {
     pub fn crack_counts(&self) -> [usize; 4] {
         let mut n = [0; 4];
         for c in &self.cracks {
-            n[kind_index(c.kind)] += 1;
+            n[c.kind.index()] += 1;
         }
         n
-    }
-}
-
-/// The index of a crack kind in `[tensile, shear, joint tensile, joint shear]` tables.
-pub fn kind_index(kind: CrackKind) -> usize {
-    match kind {
-        CrackKind::Tensile => 0,
-        CrackKind::Shear => 1,
-        CrackKind::JointTensile => 2,
-        CrackKind::JointShear => 3,
     }
 }
 

@@ -13,6 +13,7 @@ pub mod state;
 
 use crate::app::live::{Command, Event, LiveRun, Speed};
 use crate::app::render::{ColorMap, Geometry, Offscreen, SceneRenderer, Style};
+use crate::dem::bonds::CrackKind;
 use crate::io::palette;
 use crate::lab_test::measurement::CompressionResults;
 use crate::lab_test::snapshot::{Field, Snapshot};
@@ -366,11 +367,12 @@ impl App {
             let l = &mut self.style.layers;
             ui.checkbox(&mut l.particles, "particles");
             ui.checkbox(&mut l.bonds, "bonds");
-            for (k, name) in palette::CRACK_NAMES.iter().enumerate() {
-                let [r, g, b] = palette::crack_rgb(palette::CRACK_KINDS[k]);
+            for kind in CrackKind::ALL {
+                let (k, name) = (kind.index(), kind.label());
+                let [r, g, b] = palette::crack_rgb(kind);
                 ui.checkbox(
                     &mut l.cracks[k],
-                    egui::RichText::new(*name).color(egui::Color32::from_rgb(r, g, b)),
+                    egui::RichText::new(name).color(egui::Color32::from_rgb(r, g, b)),
                 );
             }
             ui.checkbox(&mut l.joints, "joints");
@@ -670,19 +672,15 @@ impl App {
                     p.points(Points::new("now", vec![pt]).radius(4.0));
                 }
             });
+        let bin_mpa = crate::lab_test::ae::STRESS_BIN / MPA;
         ui.label(format!(
-            "AE events before the peak per {} MPa of axial stress",
-            state::AE_BIN_MPA
+            "AE events before the peak per {bin_mpa} MPa of axial stress"
         ));
         let bars: Vec<Bar> = self
             .curves
-            .ae_per_stress
-            .iter()
-            .enumerate()
-            .map(|(k, &n)| {
-                Bar::new((k as f64 + 0.5) * state::AE_BIN_MPA, n as f64)
-                    .width(0.9 * state::AE_BIN_MPA)
-            })
+            .ae_per_stress()
+            .into_iter()
+            .map(|(lo, n)| Bar::new(lo / MPA + 0.5 * bin_mpa, n as f64).width(0.9 * bin_mpa))
             .collect();
         let stress_now = self.snap.as_ref().map(|s| s.stress_axial / MPA);
         Plot::new("ae").height(h).show(ui, |p| {
@@ -697,15 +695,16 @@ impl App {
             .height(h)
             .legend(Legend::default())
             .show(ui, |p| {
-                for (k, name) in palette::CRACK_NAMES.iter().enumerate() {
+                for kind in CrackKind::ALL {
+                    let (k, name) = (kind.index(), kind.label());
                     let pts: Vec<[f64; 2]> = counts
                         .iter()
                         .map(|(s, n)| [*s as f64, n[k] as f64])
                         .collect();
                     if pts.iter().any(|p| p[1] > 0.0) {
-                        let [r, g, b] = palette::crack_rgb(palette::CRACK_KINDS[k]);
+                        let [r, g, b] = palette::crack_rgb(kind);
                         p.line(
-                            Line::new(*name, PlotPoints::from(pts))
+                            Line::new(name, PlotPoints::from(pts))
                                 .color(egui::Color32::from_rgb(r, g, b)),
                         );
                     }

@@ -4,14 +4,11 @@
 //! CLI's own validation.
 
 use crate::app::render::Camera;
-use crate::lab_test::ae::Crack;
+use crate::lab_test::ae::{rate_per_stress, Crack, STRESS_BIN};
 use crate::lab_test::loading::CurveRow;
-use crate::lab_test::snapshot::{kind_index, Snapshot};
+use crate::lab_test::snapshot::Snapshot;
 use crate::scene::Scene;
 use glam::DVec2;
-
-/// Width of the AE-against-stress bins, MPa (as `ae_stress.csv`).
-pub const AE_BIN_MPA: f64 = 5.0;
 
 /// The live curves.
 #[derive(Debug, Clone, Default)]
@@ -19,30 +16,34 @@ pub struct Curves {
     pub rows: Vec<CurveRow>,
     /// Cracks so far by kind, against step: (step, [counts]).
     pub crack_counts: Vec<(u64, [usize; 4])>,
-    /// AE events before the peak per `AE_BIN_MPA` of axial stress.
-    pub ae_per_stress: Vec<usize>,
+    /// Every crack so far (the AE events), in the order they broke.
+    pub cracks: Vec<Crack>,
     pub peak_stress: f64,
+    /// The step of the first row at the peak stress so far (as `measurement::analyse` reads it).
+    pub peak_step: u64,
     totals: [usize; 4],
 }
 
 impl Curves {
     pub fn push_row(&mut self, row: CurveRow) {
-        self.peak_stress = self.peak_stress.max(row.stress);
+        if self.rows.is_empty() || row.stress > self.peak_stress {
+            self.peak_stress = row.stress;
+            self.peak_step = row.step;
+        }
         self.rows.push(row);
+    }
+
+    /// AE events before the peak so far per `ae::STRESS_BIN` of axial stress: (bin start Pa,
+    /// events), the very function `ae_stress.csv` is written with.
+    pub fn ae_per_stress(&self) -> Vec<(f64, usize)> {
+        rate_per_stress(&self.cracks, self.peak_step, STRESS_BIN)
     }
 
     pub fn push_cracks(&mut self, cracks: &[Crack]) {
         for c in cracks {
-            self.totals[kind_index(c.kind)] += 1;
-            // Before the peak only (the stress is still at or near its maximum so far).
-            if c.stress >= 0.98 * self.peak_stress {
-                let bin = (c.stress / 1e6 / AE_BIN_MPA).max(0.0) as usize;
-                if self.ae_per_stress.len() <= bin {
-                    self.ae_per_stress.resize(bin + 1, 0);
-                }
-                self.ae_per_stress[bin] += 1;
-            }
+            self.totals[c.kind.index()] += 1;
         }
+        self.cracks.extend_from_slice(cracks);
         if let Some(last) = cracks.last() {
             self.crack_counts.push((last.step, self.totals));
         }

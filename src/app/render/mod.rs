@@ -22,8 +22,9 @@ pub mod overlay;
 
 pub use gpu::{GpuContext, Offscreen, RenderError, SceneRenderer};
 
+use crate::dem::bonds::CrackKind;
 use crate::io::palette;
-use crate::lab_test::snapshot::{kind_index, Field, Snapshot};
+use crate::lab_test::snapshot::{Field, Snapshot};
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
 
@@ -53,19 +54,15 @@ impl Default for Layers {
 }
 
 impl Layers {
-    pub const NAMES: [&'static str; 9] = [
-        "particles",
-        "bonds",
-        "cracks",
-        "tensile",
-        "shear",
-        "joint-tensile",
-        "joint-shear",
-        "joints",
-        "walls",
-    ];
+    /// Every layer name: the crack kinds' own (`CrackKind::layer_name`) among the others.
+    pub fn names() -> Vec<&'static str> {
+        let mut names = vec!["particles", "bonds", "cracks"];
+        names.extend(CrackKind::ALL.map(CrackKind::layer_name));
+        names.extend(["joints", "walls"]);
+        names
+    }
 
-    /// Parses a comma-separated list of layer names (see `NAMES`; `cracks` is all four kinds).
+    /// Parses a comma-separated list of layer names (see `names`; `cracks` is all four kinds).
     pub fn parse(list: &str) -> Result<Layers, String> {
         let mut l = Layers {
             particles: false,
@@ -79,18 +76,17 @@ impl Layers {
                 "particles" => l.particles = true,
                 "bonds" => l.bonds = true,
                 "cracks" => l.cracks = [true; 4],
-                "tensile" => l.cracks[0] = true,
-                "shear" => l.cracks[1] = true,
-                "joint-tensile" => l.cracks[2] = true,
-                "joint-shear" => l.cracks[3] = true,
                 "joints" => l.joints = true,
                 "walls" => l.walls = true,
-                other => {
-                    return Err(format!(
-                        "unknown layer `{other}`; layers are {}",
-                        Layers::NAMES.join(", ")
-                    ))
-                }
+                other => match CrackKind::ALL.into_iter().find(|k| k.layer_name() == other) {
+                    Some(kind) => l.cracks[kind.index()] = true,
+                    None => {
+                        return Err(format!(
+                            "unknown layer `{other}`; layers are {}",
+                            Layers::names().join(", ")
+                        ))
+                    }
+                },
             }
         }
         Ok(l)
@@ -440,7 +436,7 @@ impl Geometry {
             }
         }
         for c in &snap.cracks {
-            if !layers.cracks[kind_index(c.kind)] {
+            if !layers.cracks[c.kind.index()] {
                 continue;
             }
             let h = 0.5 * c.length;

@@ -5,6 +5,7 @@
 //! the same on every machine.
 
 use super::{Camera, Style, BACKGROUND_RGB};
+use crate::dem::bonds::CrackKind;
 use crate::io::palette;
 use crate::lab_test::snapshot::Snapshot;
 use ab_glyph::{Font, FontRef, PxScale, ScaleFont};
@@ -275,16 +276,14 @@ fn legend_pieces(
     let counts = snap.crack_counts();
     let has_joints = !snap.joints.is_empty();
     let thick = (m.font * 0.22).max(2.0);
-    for (k, kind) in palette::CRACK_KINDS.iter().enumerate() {
+    for kind in CrackKind::ALL.iter() {
+        let k = kind.index();
         // Joint-bond kinds only where there are joints to break.
         if !style.layers.cracks[k] || (k >= 2 && !has_joints) {
             continue;
         }
         pieces.push(Piece::Swatch(palette::crack_rgb(*kind), thick));
-        pieces.push(Piece::Text(
-            format!("{} {}", palette::CRACK_NAMES[k], counts[k]),
-            INK,
-        ));
+        pieces.push(Piece::Text(format!("{} {}", kind.label(), counts[k]), INK));
     }
     if style.layers.joints && has_joints {
         let mut sets: Vec<u32> = snap.joints.iter().map(|j| j.set).collect();
