@@ -139,7 +139,7 @@ fn platen_stress_agrees_with_the_average_stress_of_the_particles() {
 fn per_particle_mean_stress_sums_to_the_average_stress() {
     let scene = small();
     let (mut s, mut solver) = build(&scene, &mut |_| {});
-    let mut test = rockdem::lab_test::loading::UcsTest::new(s.clone(), &scene.loading);
+    let mut test = rockdem::lab_test::loading::LabTest::new(s.clone(), &scene.loading);
     solver.invalidate();
     solver.prepare(&mut test.specimen.model);
     while test.stress < 30e6 {

@@ -13,7 +13,7 @@
 use crate::dem::solver::Solver;
 use crate::lab_test::ae::Crack;
 use crate::lab_test::job::new_test;
-use crate::lab_test::loading::{CurveRow, UcsTest};
+use crate::lab_test::loading::{CurveRow, LabTest};
 use crate::lab_test::measurement::{analyse, CompressionResults};
 use crate::lab_test::snapshot::Snapshot;
 use crate::lab_test::specimen::GenesisStage;
@@ -196,7 +196,7 @@ struct SolverThread {
     outbox: Sender<Event>,
     slot: Arc<Latest<Snapshot>>,
     scene: Option<Scene>,
-    test: Option<(UcsTest, Solver)>,
+    test: Option<(LabTest, Solver)>,
     playing: bool,
     /// Steps left of a `Step(n)` command.
     stepping: u64,

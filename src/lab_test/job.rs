@@ -5,7 +5,7 @@
 //! the checkpoint; the resumed job ends bit for bit where the uninterrupted one would.
 
 use crate::dem::solver::Solver;
-use crate::lab_test::loading::{Control, Progress, TestRecord, UcsTest};
+use crate::lab_test::loading::{Control, LabTest, Progress, TestRecord};
 use crate::lab_test::measurement::{analyse, CompressionResults};
 use crate::lab_test::snapshot::Snapshot;
 use crate::lab_test::specimen::{build, solver_for, GenesisStage, Specimen};
@@ -35,7 +35,7 @@ pub struct JobOutcome {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Checkpoint {
     pub scene: Scene,
-    pub test: UcsTest,
+    pub test: LabTest,
     pub genesis_s: f64,
     pub test_s: f64,
 }
@@ -80,7 +80,7 @@ pub fn run(scene: &Scene, observer: &mut dyn JobObserver) -> Result<JobOutcome, 
 /// Genesis and the set-up of the scene's test (a biaxial test is consolidated first): the test at
 /// step 0 and a solver prepared for it. Batch jobs and the GUI's live run start from here, so
 /// they run the same test.
-pub fn new_test(scene: &Scene, genesis: &mut dyn FnMut(GenesisStage)) -> (UcsTest, Solver) {
+pub fn new_test(scene: &Scene, genesis: &mut dyn FnMut(GenesisStage)) -> (LabTest, Solver) {
     let (mut specimen, mut solver) = build(scene, genesis);
     if scene.loading.test == TestKind::Biaxial {
         solver.invalidate();
@@ -94,7 +94,7 @@ pub fn new_test(scene: &Scene, genesis: &mut dyn FnMut(GenesisStage)) -> (UcsTes
     }
     // UCS, Brazilian and biaxial tests all squeeze the specimen between the platens; they differ
     // in the specimen's shape (genesis) and in what is read off the record.
-    let mut test = UcsTest::new(specimen, &scene.loading);
+    let mut test = LabTest::new(specimen, &scene.loading);
     solver.invalidate();
     solver.prepare(&mut test.specimen.model);
     (test, solver)

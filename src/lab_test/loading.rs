@@ -56,6 +56,13 @@ pub struct CurveRow {
     pub strain_energy: f64,
 }
 
+impl CurveRow {
+    /// How far the platens disagree: |top − bottom| / their mean (the quasi-static check).
+    pub fn platen_imbalance(&self) -> f64 {
+        (self.stress_top - self.stress_bottom).abs() / self.stress
+    }
+}
+
 /// Why a test ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum StopReason {
@@ -117,7 +124,7 @@ pub const PEAK_BALANCE: f64 = 0.5;
 /// little state the stop rule needs. It is plain data, so a checkpoint of a test is this value and
 /// a resumed test goes on exactly as an uninterrupted one.
 #[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct UcsTest {
+pub struct LabTest {
     pub specimen: Specimen,
     pub loading: Loading,
     pub curve: Vec<CurveRow>,
@@ -142,7 +149,7 @@ pub struct UcsTest {
     pub stop: Option<StopReason>,
 }
 
-impl UcsTest {
+impl LabTest {
     pub fn new(specimen: Specimen, loading: &Loading) -> Self {
         let model = &specimen.model;
         let slot = |role| {
@@ -380,7 +387,7 @@ pub fn run_ucs(
     loading: &Loading,
     observer: &mut dyn FnMut(Progress) -> Control,
 ) -> TestRecord {
-    let mut test = UcsTest::new(specimen.clone(), loading);
+    let mut test = LabTest::new(specimen.clone(), loading);
     test.run(solver, observer);
     *specimen = test.specimen.clone();
     test.record()

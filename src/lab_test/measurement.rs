@@ -195,16 +195,7 @@ pub fn analyse(record: &TestRecord) -> CompressionResults {
     let ae_peak_stress_pre_peak = busiest(true);
     let ae_peak_stress_overall = busiest(false);
 
-    let checked = pre.iter().filter(|r| r.stress >= 0.2 * ucs);
-    let mut platen_imbalance_max: f64 = 0.0;
-    let mut energy_ratio_max: f64 = 0.0;
-    for r in checked {
-        platen_imbalance_max =
-            platen_imbalance_max.max((r.stress_top - r.stress_bottom).abs() / r.stress);
-        if r.strain_energy > 0.0 {
-            energy_ratio_max = energy_ratio_max.max(r.kinetic_energy / r.strain_energy);
-        }
-    }
+    let (platen_imbalance_max, energy_ratio_max) = worst_checks(pre, ucs);
 
     let count = |kind| record.cracks.iter().filter(|c| c.kind == kind).count();
     CompressionResults {
@@ -248,6 +239,40 @@ impl CompressionResults {
         }
         w
     }
+}
+
+/// The worst of the two quasi-static checks before the peak of `curve` (the first row of the
+/// largest stress, as `analyse` reads it): the platen imbalance and kinetic over strain energy,
+/// over the rows at or above a fifth of the peak stress. `analyse` and the GUI's lights both read
+/// them here.
+pub fn quasi_static_checks(curve: &[CurveRow]) -> (f64, f64) {
+    let Some(peak_idx) = peak_index(curve) else {
+        return (0.0, 0.0);
+    };
+    worst_checks(&curve[..=peak_idx], curve[peak_idx].stress.max(0.0))
+}
+
+/// The index of the first row of the largest stress.
+fn peak_index(curve: &[CurveRow]) -> Option<usize> {
+    let mut best: Option<(usize, f64)> = None;
+    for (k, r) in curve.iter().enumerate() {
+        if best.is_none_or(|(_, s)| r.stress > s) {
+            best = Some((k, r.stress));
+        }
+    }
+    best.map(|(k, _)| k)
+}
+
+fn worst_checks(pre: &[CurveRow], ucs: f64) -> (f64, f64) {
+    let mut platen_imbalance_max: f64 = 0.0;
+    let mut energy_ratio_max: f64 = 0.0;
+    for r in pre.iter().filter(|r| r.stress >= 0.2 * ucs) {
+        platen_imbalance_max = platen_imbalance_max.max(r.platen_imbalance());
+        if r.strain_energy > 0.0 {
+            energy_ratio_max = energy_ratio_max.max(r.kinetic_energy / r.strain_energy);
+        }
+    }
+    (platen_imbalance_max, energy_ratio_max)
 }
 
 #[cfg(test)]

@@ -21,7 +21,7 @@ use crate::scene::{Scene, MPA};
 use eframe::egui;
 use eframe::egui_wgpu;
 use egui_plot::{Bar, BarChart, Legend, Line, Plot, PlotPoints, Points};
-use state::{checks, light, pick_crack, pick_particle, Curves, Light, Params, View};
+use state::{light, pick_crack, pick_particle, Curves, Light, Params, View};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
@@ -596,12 +596,7 @@ impl App {
             .enumerate()
             .max_by(|a, b| a.1.stress.total_cmp(&b.1.stress))
             .map_or(0, |(k, _)| k);
-        let peak = self.curves.peak_stress;
-        let (imbalance, energy) = rows[..rows.len().min(peak_at + 1)]
-            .iter()
-            .filter(|r| r.stress > 0.2 * peak)
-            .map(checks)
-            .fold((0.0f64, 0.0f64), |(a, b), (x, y)| (a.max(x), b.max(y)));
+        let (imbalance, energy) = crate::lab_test::measurement::quasi_static_checks(rows);
         let after = peak_at + 1 < rows.len();
         let when = if after {
             "worst before the peak"

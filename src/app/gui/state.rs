@@ -73,23 +73,6 @@ pub fn light(value: f64, tolerance: f64) -> Light {
     }
 }
 
-/// The two quasi-static checks of a curve row: platen imbalance |top − bottom| / mean, and
-/// kinetic over strain energy. Meaningful once the stress is above a few per cent of the peak.
-pub fn checks(row: &CurveRow) -> (f64, f64) {
-    let mean = 0.5 * (row.stress_top + row.stress_bottom).abs();
-    let imbalance = if mean > 0.0 {
-        (row.stress_top - row.stress_bottom).abs() / mean
-    } else {
-        0.0
-    };
-    let energy = if row.strain_energy > 0.0 {
-        row.kinetic_energy / row.strain_energy
-    } else {
-        0.0
-    };
-    (imbalance, energy)
-}
-
 /// Pan and zoom of the viewport: a world point at the centre and a scale in points per metre.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct View {
