@@ -3,11 +3,11 @@
 files, compared as data with their timing fields (wall-clock seconds, speeds) removed."""
 import json, os, sys
 
-TIMING = ("wall_s", "particle_steps_per_s", "elapsed_s", "seconds", "wall_time_s")
+TIMING = ("wall_s", "genesis_s", "test_s", "particle_steps_per_s")
 
 def strip(v):
     if isinstance(v, dict):
-        return {k: strip(x) for k, x in v.items() if not any(k == t or k.endswith("_" + t) for t in TIMING)}
+        return {k: strip(x) for k, x in v.items() if k not in TIMING}
     if isinstance(v, list):
         return [strip(x) for x in v]
     return v
