@@ -12,7 +12,7 @@ use crate::lab_test::loading::CurveRow;
 use crate::lab_test::pattern::{CrackMark, FailurePattern};
 use crate::scene::{Scene, MPA};
 use anyhow::{Context, Result};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
 /// Writes all outputs of one run into `dir`, atomically.
@@ -212,31 +212,41 @@ impl Staging {
     }
 }
 
-/// The run summary, `summary.json`: stresses in MPa, moduli in GPa.
-#[derive(Debug, Serialize)]
-pub struct Summary {
+/// The run summary, `summary.json`: stresses in MPa, moduli in GPa. Written by every run and
+/// read back (`read_summary`) by the studies that tabulate runs: sweep, REV, failure patterns.
+/// A value that is not a number (ν of a curve too short to fit) is written as null and read
+/// back as NaN; a field an older rockdem did not write reads as its default.
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+#[serde(default)]
+pub struct RunSummary {
     pub scene: String,
     pub seed: u64,
     /// The test: "Ucs" or "Brazilian".
     pub test: String,
     /// Peak platen stress F/(W·t), MPa: the UCS of a compression test.
+    #[serde(deserialize_with = "nan_if_null")]
     pub ucs_mpa: f64,
     /// Brazilian tests only: 2·F_peak/(π·D·t), MPa.
     pub tensile_strength_mpa: Option<f64>,
     /// Biaxial tests only: the confining stress σ3 held on the side walls, MPa (ucs_mpa is then
     /// the peak σ1).
     pub confining_stress_mpa: Option<f64>,
+    #[serde(deserialize_with = "nan_if_null")]
     pub young_gpa: f64,
+    #[serde(deserialize_with = "nan_if_null")]
     pub young_secant_gpa: f64,
+    #[serde(deserialize_with = "nan_if_null")]
     pub poisson: f64,
     pub cis_mpa: Option<f64>,
     pub cds_mpa: Option<f64>,
+    #[serde(deserialize_with = "nan_if_null")]
     pub peak_strain: f64,
     pub cracks_tensile: usize,
     pub cracks_shear: usize,
     pub cracks_joint_tensile: usize,
     pub cracks_joint_shear: usize,
     /// Share of all cracks that are joint-bond breaks.
+    #[serde(deserialize_with = "nan_if_null")]
     pub joint_crack_fraction: f64,
     /// Crack-orientation histogram, 12 bins of 15° from 0°, normalised.
     pub crack_rose: Vec<f64>,
@@ -249,28 +259,51 @@ pub struct Summary {
     pub joint_contacts: usize,
     pub joint_bonds: usize,
     pub floaters_removed: usize,
+    #[serde(deserialize_with = "nan_if_null")]
     pub porosity: f64,
+    #[serde(deserialize_with = "nan_if_null")]
     pub width_m: f64,
+    #[serde(deserialize_with = "nan_if_null")]
     pub height_m: f64,
     pub steps: u64,
     pub genesis_steps: u64,
+    #[serde(deserialize_with = "nan_if_null")]
     pub timestep_s: f64,
+    #[serde(deserialize_with = "nan_if_null")]
     pub critical_timestep_s: f64,
     pub density_scaling: bool,
+    #[serde(deserialize_with = "nan_if_null")]
     pub platen_imbalance_max: f64,
+    #[serde(deserialize_with = "nan_if_null")]
     pub energy_ratio_max: f64,
     pub stop: String,
     pub warnings: Vec<String>,
+    #[serde(deserialize_with = "nan_if_null")]
     pub wall_s: f64,
+    #[serde(deserialize_with = "nan_if_null")]
     pub genesis_s: f64,
+    #[serde(deserialize_with = "nan_if_null")]
     pub test_s: f64,
+    #[serde(deserialize_with = "nan_if_null")]
     pub particle_steps_per_s: f64,
     pub threads: usize,
 }
 
-pub fn summary(scene: &Scene, out: &JobOutcome, wall_s: f64) -> Summary {
+fn nan_if_null<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+}
+
+/// Reads `summary.json` of the run folder `run`.
+pub fn read_summary(run: &Path) -> Result<RunSummary> {
+    let file = run.join("summary.json");
+    let text = std::fs::read_to_string(&file)
+        .with_context(|| format!("cannot read {}", file.display()))?;
+    serde_json::from_str(&text).with_context(|| format!("{} is not a run summary", file.display()))
+}
+
+pub fn summary(scene: &Scene, out: &JobOutcome, wall_s: f64) -> RunSummary {
     let r = &out.results;
-    Summary {
+    RunSummary {
         scene: scene.name.clone(),
         seed: scene.seed,
         test: format!("{:?}", scene.loading.test),
@@ -427,10 +460,8 @@ pub fn write_ae(path: &Path, out: &JobOutcome) -> Result<()> {
 
 /// Reads a run folder's failure pattern back (cracks.csv, joints.csv, summary.json).
 pub fn read_pattern(run: &Path) -> Result<(FailurePattern, Vec<Joint>, f64)> {
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(run.join("summary.json"))?)?;
-    let num = |k: &str| summary.get(k).and_then(|v| v.as_f64()).unwrap_or(0.0);
-    let (w, h) = (num("width_m"), num("height_m"));
+    let summary = read_summary(run)?;
+    let (w, h) = (summary.width_m, summary.height_m);
     let mut cracks = Vec::new();
     let mut r = csv::Reader::from_path(run.join("cracks.csv"))?;
     for rec in r.records() {
@@ -460,4 +491,34 @@ pub fn read_pattern(run: &Path) -> Result<(FailurePattern, Vec<Joint>, f64)> {
     };
     let mark = 0.004 * w.max(h);
     Ok((pattern, joints, mark))
+}
+
+#[cfg(test)]
+mod summary_tests {
+    use super::*;
+
+    /// What a run writes, a study reads back: every field, and a NaN (written as null) as NaN.
+    #[test]
+    fn a_summary_reads_back_as_written() {
+        let s = RunSummary {
+            scene: "s".into(),
+            ucs_mpa: 101.25,
+            poisson: f64::NAN,
+            cis_mpa: Some(66.5),
+            cracks_shear: 309,
+            crack_rose: vec![0.5, 0.25],
+            warnings: vec!["w".into()],
+            ..RunSummary::default()
+        };
+        let dir = std::env::temp_dir().join(format!("rockdem-summary-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        write_json(&dir.join("summary.json"), &s).unwrap();
+        let back = read_summary(&dir).unwrap();
+        std::fs::remove_dir_all(&dir).unwrap();
+        assert!(back.poisson.is_nan());
+        assert_eq!(
+            serde_json::to_value(&back).unwrap(),
+            serde_json::to_value(&s).unwrap()
+        );
+    }
 }

@@ -4,7 +4,7 @@
 //! `joints.layered.angle_deg`) is set to the value, and the tree is read back as a scene and
 //! validated like a file, so a bad path or value is refused before anything runs.
 
-use crate::io::output::read_pattern;
+use crate::io::output::{read_pattern, read_summary, RunSummary};
 use crate::scene::{Scene, SceneError, SweepSpec};
 use anyhow::{Context, Result};
 use serde_json::Value;
@@ -81,19 +81,25 @@ pub fn scenarios(scene: &Scene, file: &str) -> Result<Vec<Scenario>, SceneError>
         .collect()
 }
 
-/// One row of a sweep table, read back from a scenario's summary.json.
+/// One row of a sweep table: the swept value and the scenario's summary.json.
 #[derive(Debug, Clone)]
 pub struct SweepRow {
     pub value: f64,
-    pub summary: serde_json::Value,
+    pub summary: RunSummary,
 }
 
 impl SweepRow {
+    /// The summary's field `key` as JSON (a number, null, or absent).
+    fn field(&self, key: &str) -> Option<Value> {
+        match serde_json::to_value(&self.summary) {
+            Ok(Value::Object(map)) => map.get(key).cloned(),
+            _ => None,
+        }
+    }
+
+    /// The summary's numeric field `key`, NaN when it is not a number.
     pub fn get(&self, key: &str) -> f64 {
-        self.summary
-            .get(key)
-            .and_then(|v| v.as_f64())
-            .unwrap_or(f64::NAN)
+        self.field(key).and_then(|v| v.as_f64()).unwrap_or(f64::NAN)
     }
 }
 
@@ -120,13 +126,9 @@ pub fn write_sweep_table(
 ) -> Result<Vec<SweepRow>> {
     let mut rows = Vec::new();
     for s in scenarios {
-        let file = dir.join(&s.name).join("summary.json");
-        let text = std::fs::read_to_string(&file)
-            .with_context(|| format!("cannot read {}", file.display()))?;
         rows.push(SweepRow {
             value: s.value,
-            summary: serde_json::from_str(&text)
-                .with_context(|| format!("{} is not valid JSON", file.display()))?,
+            summary: read_summary(&dir.join(&s.name))?,
         });
     }
     let mut w =
@@ -136,8 +138,8 @@ pub fn write_sweep_table(
     w.write_record(&header)?;
     for (s, r) in scenarios.iter().zip(&rows) {
         let mut rec = vec![s.name.clone(), format!("{}", s.value)];
-        rec.extend(SWEEP_COLUMNS.iter().map(|c| match r.summary.get(*c) {
-            Some(serde_json::Value::Number(n)) => n.to_string(),
+        rec.extend(SWEEP_COLUMNS.iter().map(|c| match r.field(c) {
+            Some(Value::Number(n)) => n.to_string(),
             _ => String::new(),
         }));
         w.write_record(&rec)?;

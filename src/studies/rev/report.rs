@@ -7,7 +7,7 @@ use super::{
     directional_ucs, hoek_brown_mass_ucs, mean_pairwise_similarity, mean_sd, pattern_rev,
     property_revs, DirectionalUcs, PropertyRev, RevRow, RevScenario,
 };
-use crate::io::output::{read_pattern, write_json};
+use crate::io::output::{read_pattern, read_summary, write_json};
 use crate::scene::{RevCriteria, RevSpec, Scene};
 use anyhow::Result;
 use serde::Serialize;
@@ -101,23 +101,19 @@ pub fn study(
     t0: Instant,
 ) -> Result<RevStudy> {
     let row_of = |r: &RevScenario| -> Result<RevRow> {
-        let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(
-            dir.join(&r.name).join("summary.json"),
-        )?)?;
-        let num = |k: &str| summary.get(k).and_then(|v| v.as_f64()).unwrap_or(f64::NAN);
-        let count = |k: &str| summary.get(k).and_then(|v| v.as_u64()).unwrap_or(0) as usize;
+        let s = read_summary(&dir.join(&r.name))?;
         Ok(RevRow {
             size_m: r.size_m,
             orientation_deg: r.orientation_deg,
             realisation: r.realisation + 1,
-            particles: count("particles"),
-            young_gpa: num("young_gpa"),
-            ucs_mpa: num("ucs_mpa"),
-            cis_mpa: num("cis_mpa"),
-            cracks_tensile: count("cracks_tensile"),
-            cracks_shear: count("cracks_shear"),
-            cracks_joint_tensile: count("cracks_joint_tensile"),
-            cracks_joint_shear: count("cracks_joint_shear"),
+            particles: s.particles,
+            young_gpa: s.young_gpa,
+            ucs_mpa: s.ucs_mpa,
+            cis_mpa: s.cis_mpa.unwrap_or(f64::NAN),
+            cracks_tensile: s.cracks_tensile,
+            cracks_shear: s.cracks_shear,
+            cracks_joint_tensile: s.cracks_joint_tensile,
+            cracks_joint_shear: s.cracks_joint_shear,
         })
     };
     let rows = runs.iter().map(row_of).collect::<Result<Vec<_>>>()?;
