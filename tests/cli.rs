@@ -1,3 +1,4 @@
+#![cfg(feature = "render")]
 //! The command line as a user meets it: bad input, a complete small run, determinism.
 
 use std::path::{Path, PathBuf};

@@ -1,3 +1,4 @@
+#![cfg(feature = "gui")]
 //! The GUI: its panels tested without a window (egui_kittest), and the whole window started
 //! under Xvfb on the software Vulkan driver, loading a scene, running steps, saving a
 //! screenshot that must show the specimen. (The GUI's solver thread is `live`, tested in

@@ -105,6 +105,7 @@ fn reset_starts_over_and_parameters_change_mid_run() {
     assert!(s.cracks.is_empty());
 }
 
+#[cfg(feature = "gui")]
 /// The GUI's AE-against-stress plot and `ae_stress.csv` are one function of one crack log: the
 /// curves the window grows from a live run's events, played to the end, give exactly the bins
 /// the batch run writes into `ae_stress.csv`.

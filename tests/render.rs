@@ -1,3 +1,4 @@
+#![cfg(feature = "render")]
 //! The renderer: WGSL validated by naga (no GPU needed), instance lists built on the CPU, and
 //! golden pictures drawn on whatever adapter the machine has (Mesa's llvmpipe in CI).
 //!

@@ -215,3 +215,30 @@ fn a_resumed_test_ends_exactly_where_an_uninterrupted_one_does() {
     assert_eq!(full.record.cracks, resumed.record.cracks);
     assert_eq!(full.specimen.model, resumed.specimen.model);
 }
+
+/// The particle budget of a specimen follows from its size distribution (`SpecimenSpec::
+/// particles_in`, which the REV study and the gap programme invert for Rmin): genesis draws
+/// disks until they fill (1 − n) of the box, so the count is that area over π·E[R²]. Equal
+/// radii make it exact to within one disk; radii uniform in [Rmin, 2·Rmin] to within the
+/// sampling error of the mean of R² (coefficient of variation of R² ≈ 0.35, so ≈ 1.3 % at ~700
+/// disks: 4 % is three of those). Floaters removed are counted back.
+#[test]
+fn the_particle_count_follows_the_size_distribution() {
+    for (ratio, tolerance) in [(1.0, 1.5 / 700.0), (2.0, 0.04)] {
+        let mut scene = small();
+        scene.specimen.r_max_over_r_min = ratio;
+        scene.specimen.r_min_m = scene
+            .specimen
+            .r_min_for(scene.specimen.width_m * scene.specimen.height_m, 700);
+        let expected = scene
+            .specimen
+            .particles_in(scene.specimen.width_m * scene.specimen.height_m);
+        assert!((expected / 700.0 - 1.0).abs() < 1e-12);
+        let (specimen, _) = build(&scene, &mut |_| {});
+        let drawn = (specimen.model.particles.len() + specimen.floaters_removed) as f64;
+        assert!(
+            (drawn / expected - 1.0).abs() < tolerance,
+            "Rmax/Rmin {ratio}: {drawn} disks drawn, {expected:.1} expected"
+        );
+    }
+}

@@ -1,7 +1,9 @@
 //! `rockdem bench`: the solver's, the renderer's and the live thread's speed.
 
 use anyhow::Result;
+#[cfg(feature = "render")]
 use rockdem::app::render::{ColorMap, Layers, Offscreen, Style};
+#[cfg(feature = "render")]
 use rockdem::lab_test::snapshot::Field;
 use rockdem::scene::Scene;
 use std::time::{Duration, Instant};
@@ -39,7 +41,10 @@ impl BenchCommand {
         if let Some(s) = self.live_s {
             cmd_bench_live(self.particles, s)
         } else if self.render {
-            cmd_bench_render(self.particles, self.size, self.frames)
+            #[cfg(feature = "render")]
+            return cmd_bench_render(self.particles, self.size, self.frames);
+            #[cfg(not(feature = "render"))]
+            anyhow::bail!(super::pictures::NO_RENDER)
         } else {
             cmd_bench(self.particles, self.steps, self.joint_spacing)
         }
@@ -48,6 +53,7 @@ impl BenchCommand {
 
 /// A synthetic bonded packing of about `n` disks for timing the renderer: a jittered triangular
 /// lattice 1:2 tall with Heishan's radius spread, three bonds per disk, 5 % of them broken.
+#[cfg(feature = "render")]
 fn bench_snapshot(n: usize) -> rockdem::lab_test::snapshot::Snapshot {
     use rand::{Rng, SeedableRng};
     use rockdem::lab_test::snapshot::{CrackSegment, Snapshot};
@@ -126,6 +132,7 @@ fn bench_snapshot(n: usize) -> rockdem::lab_test::snapshot::Snapshot {
     snap
 }
 
+#[cfg(feature = "render")]
 fn cmd_bench_render(particles: usize, size: u32, frames: usize) -> Result<()> {
     let snap = bench_snapshot(particles);
     let mut r = Offscreen::new().map_err(|e| anyhow::anyhow!("{e}"))?;
@@ -234,10 +241,10 @@ fn cmd_bench_live(particles: usize, seconds: f64) -> Result<()> {
 /// The benchmark's specimen: Heishan material, 1:2 tall, about `particles` disks.
 fn bench_scene(particles: usize, joint_spacing: Option<f64>) -> Result<Scene> {
     let mut scene = Scene::from_ron_str("Scene(version: 1, name: \"bench\")", "bench")?;
-    // Width:height 1:2 with Heishan's radii: area per particle ≈ π·1.805·Rmin² / (1 − n).
-    let n = scene.specimen.porosity;
-    let area = particles as f64 * std::f64::consts::PI * 1.805 * scene.specimen.r_min_m.powi(2)
-        / (1.0 - n);
+    // Width:height 1:2: the area that holds `particles` disks at the scene's Rmin and porosity.
+    let sp = &scene.specimen;
+    let area = particles as f64 * sp.mean_disk_area_over_r_min_squared() * sp.r_min_m.powi(2)
+        / (1.0 - sp.porosity);
     scene.specimen.width_m = (area / 2.0).sqrt();
     scene.specimen.height_m = 2.0 * scene.specimen.width_m;
     if let Some(spacing) = joint_spacing {

@@ -53,42 +53,48 @@ fn cmd_dfn(path: &Path, dir: &Path) -> Result<()> {
         w.serialize(s)?;
     }
     w.flush()?;
-    let joints: Vec<rockdem::dem::joints::Joint> = traces.iter().map(|(j, _)| *j).collect();
-    rockdem::io::plot::dfn_png(
-        &staging.path("dfn.png"),
-        &format!(
-            "{}: {} traces in {} × {} m",
-            scene.name,
-            joints.len(),
-            domain.x,
-            domain.y
-        ),
-        &joints,
-        net.lo,
-        net.hi,
-        spec.sets.len(),
-    )?;
-    let inside = |f: &&rockdem::lab_test::dfn::Fracture| {
-        f.centre.x >= 0.0 && f.centre.y >= 0.0 && f.centre.x <= domain.x && f.centre.y <= domain.y
-    };
-    let per_set = |get: fn(&rockdem::lab_test::dfn::Fracture) -> f64| -> Vec<Vec<f64>> {
-        (0..spec.sets.len())
-            .map(|k| {
-                net.fractures
-                    .iter()
-                    .filter(|f| f.set as usize == k)
-                    .filter(inside)
-                    .map(get)
-                    .collect()
-            })
-            .collect()
-    };
-    rockdem::io::plot::dfn_statistics_png(
-        &staging.path("dfn_statistics.png"),
-        &format!("{}: fracture sets", scene.name),
-        &per_set(|f| f.dip_deg),
-        &per_set(|f| f.length),
-    )?;
+    #[cfg(feature = "plots")]
+    {
+        let joints: Vec<rockdem::dem::joints::Joint> = traces.iter().map(|(j, _)| *j).collect();
+        rockdem::io::plot::dfn_png(
+            &staging.path("dfn.png"),
+            &format!(
+                "{}: {} traces in {} × {} m",
+                scene.name,
+                joints.len(),
+                domain.x,
+                domain.y
+            ),
+            &joints,
+            net.lo,
+            net.hi,
+            spec.sets.len(),
+        )?;
+        let inside = |f: &&rockdem::lab_test::dfn::Fracture| {
+            f.centre.x >= 0.0
+                && f.centre.y >= 0.0
+                && f.centre.x <= domain.x
+                && f.centre.y <= domain.y
+        };
+        let per_set = |get: fn(&rockdem::lab_test::dfn::Fracture) -> f64| -> Vec<Vec<f64>> {
+            (0..spec.sets.len())
+                .map(|k| {
+                    net.fractures
+                        .iter()
+                        .filter(|f| f.set as usize == k)
+                        .filter(inside)
+                        .map(get)
+                        .collect()
+                })
+                .collect()
+        };
+        rockdem::io::plot::dfn_statistics_png(
+            &staging.path("dfn_statistics.png"),
+            &format!("{}: fracture sets", scene.name),
+            &per_set(|f| f.dip_deg),
+            &per_set(|f| f.length),
+        )?;
+    }
     let written = staging.commit()?;
     println!("set  count   P10 (asked)     P21   dip mean/sd (asked)        length mean/sd (asked)    spacing mean/sd (asked)");
     for s in &stats {

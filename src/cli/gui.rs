@@ -37,7 +37,8 @@ impl GuiCommand {
         if let Some(scene) = &self.scene {
             load_scene(scene)?;
         }
-        rockdem::app::gui::run(rockdem::app::gui::GuiOptions {
+        #[cfg(feature = "gui")]
+        return rockdem::app::gui::run(rockdem::app::gui::GuiOptions {
             scene: self.scene.clone(),
             play: self.play || self.screenshot.is_some(),
             screenshot: self.screenshot.clone(),
@@ -45,6 +46,10 @@ impl GuiCommand {
             inspector: self.inspector,
             bench_s: self.bench_s,
             max_fps: self.max_fps,
-        })
+        });
+        #[cfg(not(feature = "gui"))]
+        anyhow::bail!(
+            "this rockdem was built without the `gui` feature (build with the default features)"
+        )
     }
 }

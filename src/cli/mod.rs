@@ -7,6 +7,7 @@ pub mod check;
 pub mod dfn;
 pub mod gap;
 pub mod gui;
+pub mod pictures;
 pub mod progress;
 pub mod render;
 pub mod rev;
@@ -15,7 +16,9 @@ pub mod sweep;
 
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
-use rockdem::app::render::{ColorMap, Layers, Offscreen, Style};
+#[cfg(feature = "render")]
+use rockdem::app::render::Offscreen;
+use rockdem::app::render::{ColorMap, Layers, Style};
 use rockdem::io::output::{self};
 use rockdem::lab_test::job::{self, JobError};
 use rockdem::lab_test::snapshot::Field;
@@ -163,6 +166,7 @@ fn load_scene(path: &Path) -> Result<Scene> {
 
 /// Opens the renderer for pictures, saying which adapter draws them; on failure says why and
 /// that the run goes on without pictures.
+#[cfg(feature = "render")]
 fn open_renderer() -> Result<Offscreen, String> {
     match Offscreen::new() {
         Ok(r) => {
@@ -179,10 +183,12 @@ fn open_renderer() -> Result<Offscreen, String> {
 }
 
 /// The colour key of crack marks, for sheet titles.
+#[cfg(feature = "render")]
 fn legend_words() -> &'static str {
     "red/blue: matrix tensile/shear cracks; orange/green: joint tensile/shear"
 }
 
+#[cfg(feature = "render")]
 fn sheet_columns(n: usize) -> usize {
     if n > 10 {
         n.div_ceil(2).min(10)

@@ -1,8 +1,8 @@
 //! The progress display of one run: genesis stages and test progress on stderr, and what the
 //! run is asked to do as it goes (save checkpoints, stop on Ctrl-C, feed the frame writer).
 
+use super::pictures::FrameWriter;
 use indicatif::{ProgressBar, ProgressStyle};
-use rockdem::app::render::frames::FrameWriter;
 use rockdem::lab_test::job::{self, JobObserver};
 use rockdem::lab_test::loading::{Control, Progress};
 use rockdem::lab_test::specimen::GenesisStage;

@@ -1,11 +1,18 @@
 //! `rockdem render`: saved states drawn again.
 
 use super::*;
-use anyhow::{Context, Result};
+#[cfg(feature = "render")]
+use anyhow::Context;
+use anyhow::Result;
+#[cfg(feature = "render")]
 use rockdem::app::render::files::{render_runs, write_picture, LabelledRun, Sheet};
+#[cfg(feature = "render")]
 use rockdem::app::render::{Offscreen, Style};
-use rockdem::io::output::{self};
-use std::path::{Path, PathBuf};
+#[cfg(feature = "render")]
+use rockdem::io::output;
+#[cfg(feature = "render")]
+use std::path::Path;
+use std::path::PathBuf;
 
 #[derive(clap::Args)]
 pub struct RenderCommand {
@@ -20,10 +27,14 @@ pub struct RenderCommand {
 
 impl RenderCommand {
     pub fn run(&self) -> Result<()> {
-        cmd_render(&self.path, self.out.as_deref(), &self.render.style())
+        #[cfg(feature = "render")]
+        return cmd_render(&self.path, self.out.as_deref(), &self.render.style());
+        #[cfg(not(feature = "render"))]
+        anyhow::bail!(super::pictures::NO_RENDER)
     }
 }
 
+#[cfg(feature = "render")]
 fn cmd_render(path: &Path, out: Option<&Path>, style: &Style) -> Result<()> {
     let snapshot_file = if path.is_dir() {
         path.join(output::SNAPSHOT_FILE)

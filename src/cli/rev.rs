@@ -2,7 +2,6 @@
 
 use super::*;
 use anyhow::Result;
-use rockdem::app::render::files::{render_runs, LabelledRun, Sheet, FAILURE_FILE};
 use rockdem::app::render::Style;
 use rockdem::scene::Scene;
 use std::path::{Path, PathBuf};
@@ -88,6 +87,19 @@ fn cmd_rev(path: &Path, dir: &Path, style: Option<&Style>, quiet: bool) -> Resul
     let Some(style) = style else {
         return Ok(());
     };
+    draw_failure_sheets(dir, &spec, &runs, rows, style)
+}
+
+/// Per size, the first realisation across orientations, at one camera and scale.
+#[cfg(feature = "render")]
+fn draw_failure_sheets(
+    dir: &Path,
+    spec: &rockdem::scene::RevSpec,
+    runs: &[rockdem::studies::rev::RevScenario],
+    rows: &[rockdem::studies::rev::RevRow],
+    style: &Style,
+) -> Result<()> {
+    use rockdem::app::render::files::{render_runs, LabelledRun, Sheet, FAILURE_FILE};
     // Per size, the first realisation across orientations, at one camera and scale.
     let mut renderer = open_renderer().map_err(PicturesMissing)?;
     for &size in &spec.sizes_m {
@@ -122,4 +134,15 @@ fn cmd_rev(path: &Path, dir: &Path, style: Option<&Style>, quiet: bool) -> Resul
     }
     println!("failure sheets drawn per size in {}", dir.display());
     Ok(())
+}
+
+#[cfg(not(feature = "render"))]
+fn draw_failure_sheets(
+    _dir: &Path,
+    _spec: &rockdem::scene::RevSpec,
+    _runs: &[rockdem::studies::rev::RevScenario],
+    _rows: &[rockdem::studies::rev::RevRow],
+    _style: &Style,
+) -> Result<()> {
+    Err(PicturesMissing(super::pictures::NO_RENDER.into()).into())
 }

@@ -1,10 +1,9 @@
 //! `rockdem run`: one test from a scene, with checkpoints, resume, frames and the failure picture.
 
+use super::pictures::RunPictures;
 use super::progress::RunMonitor;
 use super::*;
 use anyhow::Result;
-use rockdem::app::render::files::{write_picture, FAILURE_FILE};
-use rockdem::app::render::frames::FrameWriter;
 use rockdem::app::render::Style;
 use rockdem::io::checkpoint;
 use rockdem::io::output::{self, Staging};
@@ -90,14 +89,7 @@ fn cmd_run(path: &Path, dir: &Path, opts: RunOptions, quiet: bool) -> Result<()>
     } else {
         Staging::new(dir)?
     };
-    let mut renderer = None;
-    let mut render_error = None;
-    if opts.style.is_some() {
-        match open_renderer() {
-            Ok(r) => renderer = Some(r),
-            Err(e) => render_error = Some(e),
-        }
-    }
+    let mut pictures = RunPictures::open(opts.style.clone());
     let t0 = Instant::now();
     let mut bar = RunMonitor::new(quiet, &scene.name);
     let interrupt = Arc::new(AtomicBool::new(false));
@@ -119,32 +111,16 @@ fn cmd_run(path: &Path, dir: &Path, opts: RunOptions, quiet: bool) -> Result<()>
             Duration::MAX
         },
     ));
-    if let (Some(n), Some(style)) = (opts.frames.filter(|&n| n > 0), &opts.style) {
-        if let Some(r) = renderer.take() {
-            let from_step = start.as_ref().map_or(0, |cp| cp.test.steps);
-            let writer =
-                FrameWriter::start(r, &staging.path("frames"), style.clone(), n, from_step)?;
+    if let Some(n) = opts.frames.filter(|&n| n > 0) {
+        let from_step = start.as_ref().map_or(0, |cp| cp.test.steps);
+        if let Some(writer) = pictures.start_frames(&staging.path("frames"), n, from_step)? {
             bar.frames = Some((writer, n));
         }
     }
     let result = job::run_from(&scene, start, &mut bar);
     bar.finish();
     if let Some((writer, _)) = bar.frames.take() {
-        match writer.finish() {
-            Ok((stats, r)) => {
-                if stats.frames > 0 {
-                    eprintln!(
-                        "{} frames in {}: {:.0} ms each to draw, {:.0} ms to write",
-                        stats.frames,
-                        dir.join("frames").display(),
-                        1e3 * stats.render_s / stats.frames as f64,
-                        1e3 * stats.write_s / stats.frames as f64
-                    );
-                }
-                renderer = Some(r);
-            }
-            Err(e) => render_error = Some(format!("frames: {e:#}")),
-        }
+        pictures.frames_done(writer, &dir.join("frames"));
     }
     if let Err(JobError::Interrupted { step }) = &result {
         eprintln!(
@@ -160,20 +136,11 @@ fn cmd_run(path: &Path, dir: &Path, opts: RunOptions, quiet: bool) -> Result<()>
         eprintln!("warning: {w}");
     }
     let written = output::write_run_into(staging, &scene, &out, wall_s)?;
-    if let (Some(r), Some(style)) = (renderer.as_mut(), &opts.style) {
-        let style = Style {
-            title: Some(
-                style
-                    .title
-                    .clone()
-                    .unwrap_or_else(|| picture_title(&scene, &out)),
-            ),
-            ..style.clone()
-        };
-        if let Err(e) = write_picture(r, &out.snapshot, &style, &written.join(FAILURE_FILE)) {
-            render_error = Some(format!("failure.png: {e:#}"));
-        }
-    }
+    pictures.failure(
+        &out.snapshot,
+        picture_title(&scene, &out),
+        &written.join(output::FAILURE_FILE),
+    );
     let r = &out.results;
     println!(
         "{}: {} {:.1} MPa, E {:.2} GPa, ν {:.3}, CIS {}, CDS {}, cracks {} tensile / {} shear, {} particles, {} steps in {:.1} s ({:.2e} particle-steps/s)\nresults in {}",
@@ -202,7 +169,7 @@ fn cmd_run(path: &Path, dir: &Path, opts: RunOptions, quiet: bool) -> Result<()>
             output::brazilian_tensile_strength(out.results.ucs) / MPA
         );
     }
-    match render_error {
+    match pictures.error() {
         Some(e) => Err(PicturesMissing(e).into()),
         None => Ok(()),
     }

@@ -2,7 +2,6 @@
 
 use super::*;
 use anyhow::Result;
-use rockdem::app::render::files::{render_runs, LabelledRun, Sheet, FAILURE_FILE};
 use rockdem::app::render::Style;
 use rockdem::scene::Scene;
 use std::path::{Path, PathBuf};
@@ -52,6 +51,7 @@ fn cmd_sweep(path: &Path, dir: &Path, style: Option<&Style>, quiet: bool) -> Res
         &scenarios,
         dir,
     )?;
+    #[cfg(feature = "plots")]
     rockdem::studies::sweep::write_sweep_pictures(dir, &base, &sweep, &scenarios, &rows)?;
     println!(
         "{} scenarios in {:.0} s; table {}, plots {} and {}",
@@ -64,11 +64,25 @@ fn cmd_sweep(path: &Path, dir: &Path, style: Option<&Style>, quiet: bool) -> Res
     let Some(style) = style else {
         return Ok(());
     };
+    draw_failure_sheet(dir, &base, &sweep, &scenarios, &rows, style)
+}
+
+/// Every scenario's failure.png at one camera and scale, and the sheet of them.
+#[cfg(feature = "render")]
+fn draw_failure_sheet(
+    dir: &Path,
+    base: &Scene,
+    sweep: &rockdem::scene::SweepSpec,
+    scenarios: &[rockdem::studies::sweep::Scenario],
+    rows: &[rockdem::studies::sweep::SweepRow],
+    style: &Style,
+) -> Result<()> {
+    use rockdem::app::render::files::{render_runs, LabelledRun, Sheet, FAILURE_FILE};
     // Every scenario's failure.png at one camera and scale, and the sheet of them.
     let mut renderer = open_renderer().map_err(PicturesMissing)?;
     let runs: Vec<LabelledRun> = scenarios
         .iter()
-        .zip(rockdem::studies::sweep::sweep_labels(&sweep, &rows))
+        .zip(rockdem::studies::sweep::sweep_labels(sweep, rows))
         .map(|(s, label)| LabelledRun {
             dir: dir.join(&s.name),
             label,
@@ -97,4 +111,16 @@ fn cmd_sweep(path: &Path, dir: &Path, style: Option<&Style>, quiet: bool) -> Res
     }
     println!("failure pictures drawn; sheet {}", sheet.display());
     Ok(())
+}
+
+#[cfg(not(feature = "render"))]
+fn draw_failure_sheet(
+    _dir: &Path,
+    _base: &Scene,
+    _sweep: &rockdem::scene::SweepSpec,
+    _scenarios: &[rockdem::studies::sweep::Scenario],
+    _rows: &[rockdem::studies::sweep::SweepRow],
+    _style: &Style,
+) -> Result<()> {
+    Err(PicturesMissing(super::pictures::NO_RENDER.into()).into())
 }

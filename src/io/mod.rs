@@ -4,4 +4,5 @@ pub mod checkpoint;
 pub mod lab;
 pub mod output;
 pub mod palette;
+#[cfg(feature = "plots")]
 pub mod plot;

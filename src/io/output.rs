@@ -40,6 +40,16 @@ pub fn write_run_into(
     write_ae(&staging.path("ae.csv"), out)?;
     write_ae_per_stress(&staging.path("ae_stress.csv"), out)?;
     write_joints(&staging.path("joints.csv"), &out.specimen.model.joints)?;
+    #[cfg(feature = "plots")]
+    write_run_plots(&staging, scene, out)?;
+    std::fs::write(staging.path("scene.ron"), scene.to_ron_string())?;
+    write_json(&staging.path("summary.json"), &summary(scene, out, wall_s))?;
+    staging.commit()
+}
+
+/// `curve.png` and `cracks.png` of a run.
+#[cfg(feature = "plots")]
+fn write_run_plots(staging: &Staging, scene: &Scene, out: &JobOutcome) -> Result<()> {
     let title = match scene.loading.test {
         crate::scene::TestKind::Ucs => format!(
             "{} — UCS {:.1} MPa, E {:.2} GPa",
@@ -78,9 +88,7 @@ pub fn write_run_into(
             title: format!("{} — cracks at the end", scene.name),
         },
     )?;
-    std::fs::write(staging.path("scene.ron"), scene.to_ron_string())?;
-    write_json(&staging.path("summary.json"), &summary(scene, out, wall_s))?;
-    staging.commit()
+    Ok(())
 }
 
 /// The Brazilian tensile strength 2F/(πDt) from the peak platen stress F/(D·t), Pa.
@@ -88,6 +96,7 @@ pub fn brazilian_tensile_strength(peak_platen_stress: f64) -> f64 {
     2.0 * peak_platen_stress / std::f64::consts::PI
 }
 
+#[cfg(feature = "plots")]
 fn mean_radius(out: &JobOutcome) -> f64 {
     let r = &out.specimen.model.particles.radius;
     r.iter().sum::<f64>() / r.len().max(1) as f64
@@ -132,6 +141,9 @@ pub fn write_joints(path: &Path, joints: &[Joint]) -> Result<()> {
     w.flush()?;
     Ok(())
 }
+
+/// The picture every run leaves: the specimen at the end of the test.
+pub const FAILURE_FILE: &str = "failure.png";
 
 /// The saved end state of a run, which `rockdem render` draws again with other layers or colours.
 pub const SNAPSHOT_FILE: &str = "final.snap";

@@ -29,6 +29,30 @@ pub struct SpecimenSpec {
     pub genesis_kn_n_per_m: Option<f64>,
 }
 
+impl SpecimenSpec {
+    /// The mean area of a disk over Rmin²: genesis draws radii uniform in [Rmin, k·Rmin]
+    /// (k = `r_max_over_r_min`), so π·E[R²]/Rmin² = π(1 + k + k²)/3 (k = 1.66: π·1.8052).
+    pub fn mean_disk_area_over_r_min_squared(&self) -> f64 {
+        let k = self.r_max_over_r_min;
+        std::f64::consts::PI * (1.0 + k + k * k) / 3.0
+    }
+
+    /// The Rmin that fills a specimen of `area` (m²) at this porosity with about `particles`
+    /// disks of this size distribution (how the REV study and the gap programme set a
+    /// resolution).
+    pub fn r_min_for(&self, area: f64, particles: usize) -> f64 {
+        (area * (1.0 - self.porosity)
+            / (particles as f64 * self.mean_disk_area_over_r_min_squared()))
+        .sqrt()
+    }
+
+    /// About how many disks genesis puts in a specimen of `area` (m²) at this Rmin.
+    pub fn particles_in(&self, area: f64) -> f64 {
+        area * (1.0 - self.porosity)
+            / (self.mean_disk_area_over_r_min_squared() * self.r_min_m.powi(2))
+    }
+}
+
 impl Default for SpecimenSpec {
     fn default() -> Self {
         Self {

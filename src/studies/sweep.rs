@@ -4,7 +4,7 @@
 //! `joints.layered.angle_deg`) is set to the value, and the tree is read back as a scene and
 //! validated like a file, so a bad path or value is refused before anything runs.
 
-use crate::io::output::{read_pattern, read_summary, RunSummary};
+use crate::io::output::{read_summary, RunSummary};
 use crate::scene::{Scene, SceneError, SweepSpec};
 use anyhow::{Context, Result};
 use serde_json::Value;
@@ -174,6 +174,7 @@ pub fn sweep_labels(sweep: &SweepSpec, rows: &[SweepRow]) -> Vec<String> {
         .collect()
 }
 
+#[cfg(feature = "plots")]
 pub fn write_sweep_pictures(
     dir: &Path,
     base: &Scene,
@@ -214,7 +215,7 @@ pub fn write_sweep_pictures(
     )?;
     let mut loaded = Vec::new();
     for s in scenarios {
-        loaded.push((s, read_pattern(&dir.join(&s.name))?));
+        loaded.push((s, crate::io::output::read_pattern(&dir.join(&s.name))?));
     }
     let views: Vec<crate::io::plot::PatternView> = loaded
         .iter()

@@ -9,8 +9,7 @@ use anyhow::Result;
 use image::RgbaImage;
 use std::path::{Path, PathBuf};
 
-/// The picture every run leaves: the specimen at the end of the test.
-pub const FAILURE_FILE: &str = "failure.png";
+pub use crate::io::output::FAILURE_FILE;
 
 /// Draws `snap` with its own default camera and writes it to `path`.
 pub fn write_picture(

@@ -15,11 +15,16 @@
 //! Widths of thin features (bonds, cracks, traces, walls) are in pixels, not metres, so they stay
 //! visible however many particles a specimen has.
 
+#[cfg(feature = "render")]
 pub mod files;
+#[cfg(feature = "render")]
 pub mod frames;
+#[cfg(feature = "render")]
 pub mod gpu;
+#[cfg(feature = "render")]
 pub mod overlay;
 
+#[cfg(feature = "render")]
 pub use gpu::{GpuContext, Offscreen, RenderError, SceneRenderer};
 
 use crate::dem::bonds::CrackKind;

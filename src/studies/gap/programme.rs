@@ -114,9 +114,7 @@ pub fn run_key(scene: &Scene, p: &Programme) -> u64 {
 pub fn with_particles(scene: &Scene, particles: usize) -> Scene {
     let mut s = scene.clone();
     let sp = &mut s.specimen;
-    sp.r_min_m = (sp.width_m * sp.height_m * (1.0 - sp.porosity)
-        / (particles as f64 * std::f64::consts::PI * 1.805))
-        .sqrt();
+    sp.r_min_m = sp.r_min_for(sp.width_m * sp.height_m, particles);
     s
 }
 

@@ -16,6 +16,7 @@
 //! do not reach an REV under the criterion.
 
 pub use crate::lab_test::dfn::mean_sd;
+#[cfg(feature = "plots")]
 pub mod plots;
 pub mod report;
 
@@ -39,7 +40,7 @@ pub struct RevScenario {
 
 /// The study's specimens, size by size, realisation by realisation, orientation by orientation.
 /// Each is the base scene with: a square specimen of the size; Rmin such that it holds about
-/// `particles` disks (area per disk π·1.805·Rmin²/(1 − n) for radii uniform in [Rmin, 1.66 Rmin]);
+/// `particles` disks (`SpecimenSpec::r_min_for`: from the mean disk area of the size distribution);
 /// the study's platen speed; the joint stiffness per area scaled with 1/Rmin (so a joint contact
 /// stays as stiff as at the base resolution); a network domain just large enough for the cut
 /// at any rotation (the diagonal, plus two mean trace lengths so traces that end near the edge
@@ -130,11 +131,9 @@ fn specimen(
     scene.rev = None;
     scene.sweep = None;
     scene.seed = base.seed.wrapping_add(1000 * k as u64 + r as u64);
-    let n = scene.specimen.porosity;
     scene.specimen.width_m = size;
     scene.specimen.height_m = size;
-    scene.specimen.r_min_m =
-        (size * size * (1.0 - n) / (particles as f64 * std::f64::consts::PI * 1.805)).sqrt();
+    scene.specimen.r_min_m = scene.specimen.r_min_for(size * size, particles);
     scene.loading.platen_velocity_m_s = spec.platen_velocity_m_s;
     // The joint stiffness is per unit area of a contact's section (2·min R·t), which grows with
     // the grains: scaled by Rmin_base / Rmin, a joint contact keeps the stiffness in N/m it has
@@ -420,9 +419,9 @@ mod tests {
             let s = &r.scene;
             let k = s.joints.normal_stiffness_pa_per_m * s.specimen.r_min_m;
             assert!((k / k0 - 1.0).abs() < 1e-12);
-            let area_per_disk = std::f64::consts::PI * 1.805 * s.specimen.r_min_m.powi(2)
-                / (1.0 - s.specimen.porosity);
-            let n = s.specimen.width_m * s.specimen.height_m / area_per_disk;
+            let n = s
+                .specimen
+                .particles_in(s.specimen.width_m * s.specimen.height_m);
             assert!((n / 250.0 - 1.0).abs() < 1e-9, "{n}");
             assert_eq!(
                 s.dfn.as_ref().unwrap().specimen_rotation_deg,

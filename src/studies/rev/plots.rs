@@ -1,8 +1,9 @@
 //! The REV study's pictures: E, UCS and CIS against size (rev.png, resolution.png) and the
 //! directional UCS as polar diagrams (rev_polar.png).
 
-use super::DirectionalUcs;
+use super::{mean_sd, DirectionalUcs, PropertyRev, RevRow, RevScenario};
 use crate::io::plot::{err, legend, nice_step, register_font, set_colour};
+use crate::scene::{RevSpec, Scene};
 use anyhow::Result;
 use plotters::prelude::*;
 use std::path::Path;
@@ -224,5 +225,123 @@ pub fn polar_png(path: &Path, title: &str, panels: &[(String, DirectionalUcs)]) 
             .map_err(err)?;
     }
     root.present().map_err(err)?;
+    Ok(())
+}
+
+/// rev.png (E, UCS, CIS against size), rev_polar.png (the directional UCS of `polar`) and, with
+/// a resolution check, resolution.png (the same against the particle count).
+#[allow(clippy::too_many_arguments)]
+pub fn write_study_plots(
+    dir: &Path,
+    base: &Scene,
+    spec: &RevSpec,
+    rows: &[RevRow],
+    props: &[PropertyRev],
+    polar: &[(String, DirectionalUcs)],
+    checks: &[RevScenario],
+    check_rows: &[RevRow],
+) -> Result<()> {
+    let orientation_index = |o: f64| {
+        spec.orientations_deg
+            .iter()
+            .position(|&x| x == o)
+            .unwrap_or(0)
+    };
+    let panels: Vec<RevPanel> = props
+        .iter()
+        .zip([("E", "GPa"), ("UCS", "MPa"), ("CIS", "MPa")])
+        .map(|(p, (name, unit))| RevPanel {
+            name,
+            unit,
+            samples: rows
+                .iter()
+                .map(|r| {
+                    let v = match name {
+                        "E" => r.young_gpa,
+                        "UCS" => r.ucs_mpa,
+                        _ => r.cis_mpa,
+                    };
+                    (r.size_m, v, orientation_index(r.orientation_deg))
+                })
+                .collect(),
+            mean_sd: p.by_size.iter().map(|b| (b.0, b.1, b.2)).collect(),
+            rev_m: p.rev_m,
+        })
+        .collect();
+    rev_png(
+        &dir.join("rev.png"),
+        &format!(
+            "{}: scale effect, {} realisation(s) per size",
+            base.name, spec.realisations
+        ),
+        "specimen size (m)",
+        &spec.orientations_deg,
+        &panels,
+    )?;
+    if !polar.is_empty() {
+        polar_png(
+            &dir.join("rev_polar.png"),
+            &format!(
+                "{}: directional UCS (MPa) by specimen rotation θ",
+                base.name
+            ),
+            polar,
+        )?;
+    }
+    if let Some(res) = &spec.resolution {
+        let panels: Vec<RevPanel> = [("E", "GPa"), ("UCS", "MPa"), ("CIS", "MPa")]
+            .into_iter()
+            .map(|(name, unit)| {
+                let get = |r: &RevRow| match name {
+                    "E" => r.young_gpa,
+                    "UCS" => r.ucs_mpa,
+                    _ => r.cis_mpa,
+                };
+                RevPanel {
+                    name,
+                    unit,
+                    samples: check_rows
+                        .iter()
+                        .map(|r| {
+                            (
+                                r.particles as f64,
+                                get(r),
+                                orientation_index(r.orientation_deg),
+                            )
+                        })
+                        .collect(),
+                    mean_sd: res
+                        .particles
+                        .iter()
+                        .map(|&n| {
+                            let sel: Vec<&RevRow> = checks
+                                .iter()
+                                .zip(check_rows)
+                                .filter(|(s, _)| s.particles == n)
+                                .map(|(_, r)| r)
+                                .collect();
+                            let v: Vec<f64> = sel
+                                .iter()
+                                .map(|r| get(r))
+                                .filter(|v| v.is_finite())
+                                .collect();
+                            let x = sel.iter().map(|r| r.particles as f64).sum::<f64>()
+                                / sel.len().max(1) as f64;
+                            let (m, sd) = mean_sd(&v);
+                            (x, m, sd)
+                        })
+                        .collect(),
+                    rev_m: None,
+                }
+            })
+            .collect();
+        rev_png(
+            &dir.join("resolution.png"),
+            &format!("{}: resolution check at {} m", base.name, res.size_m),
+            "particles per specimen",
+            &spec.orientations_deg,
+            &panels,
+        )?;
+    }
     Ok(())
 }

@@ -2,7 +2,6 @@
 //! specimen), the REV by each property and by failure patterns, the directional UCS, the
 //! resolution check and the Hoek–Brown comparison (`rev.json`), and the pictures.
 
-use super::plots::{polar_png, rev_png, RevPanel};
 use super::{
     directional_ucs, hoek_brown_mass_ucs, mean_pairwise_similarity, mean_sd, pattern_rev,
     property_revs, DirectionalUcs, PropertyRev, RevRow, RevScenario,
@@ -90,6 +89,7 @@ pub struct RevStudy {
     pub rows: Vec<RevRow>,
 }
 
+#[cfg_attr(not(feature = "plots"), allow(unused_variables))]
 /// Reads every finished run of the study in `dir` and writes the study's tables, report and
 /// plots there; `t0` is when the study started (for `wall_s`).
 pub fn study(
@@ -230,107 +230,7 @@ pub fn study(
         &dir.join("rev.json"),
         &serde_json::to_value(&report).expect("plain data"),
     )?;
-    let orientation_index = |o: f64| {
-        spec.orientations_deg
-            .iter()
-            .position(|&x| x == o)
-            .unwrap_or(0)
-    };
-    let panels: Vec<RevPanel> = props
-        .iter()
-        .zip([("E", "GPa"), ("UCS", "MPa"), ("CIS", "MPa")])
-        .map(|(p, (name, unit))| RevPanel {
-            name,
-            unit,
-            samples: rows
-                .iter()
-                .map(|r| {
-                    let v = match name {
-                        "E" => r.young_gpa,
-                        "UCS" => r.ucs_mpa,
-                        _ => r.cis_mpa,
-                    };
-                    (r.size_m, v, orientation_index(r.orientation_deg))
-                })
-                .collect(),
-            mean_sd: p.by_size.iter().map(|b| (b.0, b.1, b.2)).collect(),
-            rev_m: p.rev_m,
-        })
-        .collect();
-    rev_png(
-        &dir.join("rev.png"),
-        &format!(
-            "{}: scale effect, {} realisation(s) per size",
-            base.name, spec.realisations
-        ),
-        "specimen size (m)",
-        &spec.orientations_deg,
-        &panels,
-    )?;
-    if !polar.is_empty() {
-        polar_png(
-            &dir.join("rev_polar.png"),
-            &format!(
-                "{}: directional UCS (MPa) by specimen rotation θ",
-                base.name
-            ),
-            &polar,
-        )?;
-    }
-    if let Some(res) = &spec.resolution {
-        let panels: Vec<RevPanel> = [("E", "GPa"), ("UCS", "MPa"), ("CIS", "MPa")]
-            .into_iter()
-            .map(|(name, unit)| {
-                let get = |r: &RevRow| match name {
-                    "E" => r.young_gpa,
-                    "UCS" => r.ucs_mpa,
-                    _ => r.cis_mpa,
-                };
-                RevPanel {
-                    name,
-                    unit,
-                    samples: check_rows
-                        .iter()
-                        .map(|r| {
-                            (
-                                r.particles as f64,
-                                get(r),
-                                orientation_index(r.orientation_deg),
-                            )
-                        })
-                        .collect(),
-                    mean_sd: res
-                        .particles
-                        .iter()
-                        .map(|&n| {
-                            let sel: Vec<&RevRow> = checks
-                                .iter()
-                                .zip(&check_rows)
-                                .filter(|(s, _)| s.particles == n)
-                                .map(|(_, r)| r)
-                                .collect();
-                            let v: Vec<f64> = sel
-                                .iter()
-                                .map(|r| get(r))
-                                .filter(|v| v.is_finite())
-                                .collect();
-                            let x = sel.iter().map(|r| r.particles as f64).sum::<f64>()
-                                / sel.len().max(1) as f64;
-                            let (m, sd) = mean_sd(&v);
-                            (x, m, sd)
-                        })
-                        .collect(),
-                    rev_m: None,
-                }
-            })
-            .collect();
-        rev_png(
-            &dir.join("resolution.png"),
-            &format!("{}: resolution check at {} m", base.name, res.size_m),
-            "particles per specimen",
-            &spec.orientations_deg,
-            &panels,
-        )?;
-    }
+    #[cfg(feature = "plots")]
+    super::plots::write_study_plots(dir, base, spec, &rows, &props, &polar, checks, &check_rows)?;
     Ok(RevStudy { json: report, rows })
 }

@@ -1,5 +1,6 @@
 //! gap.json and gap.md.
 
+#[cfg(feature = "plots")]
 use super::plots::*;
 use crate::studies::gap::diagnosis::*;
 use crate::studies::gap::*;
@@ -102,9 +103,12 @@ fn fmt(v: f64) -> String {
 /// gap.json, gap.md, residuals.png, ranking.png, curves.png into `dir`.
 pub fn write_gap(dir: &Path, r: &GapReport) -> Result<()> {
     crate::io::output::write_json(&dir.join("gap.json"), r)?;
-    residuals_png(&dir.join("residuals.png"), r)?;
-    ranking_png(&dir.join("ranking.png"), &r.diagnosis)?;
-    curves_png(&dir.join("curves.png"), &r.curves)?;
+    #[cfg(feature = "plots")]
+    {
+        residuals_png(&dir.join("residuals.png"), r)?;
+        ranking_png(&dir.join("ranking.png"), &r.diagnosis)?;
+        curves_png(&dir.join("curves.png"), &r.curves)?;
+    }
     let d = &r.diagnosis;
     let mut md = String::new();
     writeln!(md, "# Sim-to-real gap: {} against {}\n", r.lab, r.scene)?;

@@ -3,6 +3,7 @@
 //! from its tables and three pictures.
 
 mod gap;
+#[cfg(feature = "plots")]
 mod plots;
 mod selftest;
 
