@@ -17,7 +17,7 @@ $BIN $q run tests/scenes/small_ucs.ron --out "$OUT/small" --no-render
 $BIN $q render "$OUT/heishan" --color-by displacement --out "$OUT/render_displacement.png"
 $BIN $q calibrate tests/scenes/small_ucs.ron --target ucs_mpa=60,young_gpa=9 --out "$OUT/calibrate" || true
 $BIN $q sweep tests/scenes/tiny_sweep.ron --out "$OUT/sweep"
-$BIN $q render "$OUT/sweep"
+(cd "$OUT" && $BIN $q render sweep) # relative: the sheet's title names the folder
 $BIN $q rev tests/scenes/tiny_rev.ron --out "$OUT/rev"
 $BIN $q dfn scenes/heishan_dfn.ron --out "$OUT/dfn"
 $BIN $q check scenes/heishan_ucs.ron > "$OUT/check.txt"

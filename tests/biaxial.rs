@@ -42,7 +42,13 @@ fn the_servo_holds_the_confining_stress() {
 /// for any positive friction angle).
 #[test]
 fn confinement_raises_the_peak_stress() {
-    let peak = |c| job::run(&biaxial(c), &mut Silent).unwrap().results.ucs / 1e6;
+    let peak = |c| {
+        job::run(&biaxial(c), &mut Silent)
+            .unwrap()
+            .results
+            .peak_stress
+            / 1e6
+    };
     let (low, high) = (peak(10.0), peak(20.0));
     assert!(
         high > low + 10.0,

@@ -83,8 +83,8 @@ fn the_disc_splits_along_its_loaded_diameter() {
         "{near} of {} cracks near the axis",
         cracks.len()
     );
-    let sigma_t = brazilian_tensile_strength(out.results.ucs);
-    assert!(sigma_t > 1e6 && sigma_t < out.results.ucs);
+    let sigma_t = brazilian_tensile_strength(out.results.peak_stress);
+    assert!(sigma_t > 1e6 && sigma_t < out.results.peak_stress);
 }
 
 /// The self-test's disc (~380 grains of the built-in Heishan scene at ~1100 particles in the
@@ -107,7 +107,7 @@ fn programme_disc(seed: u64, mu: f64) -> rockdem::lab_test::job::JobOutcome {
 #[test]
 fn a_disc_caught_on_one_grain_is_loaded_on_to_its_split() {
     let out = programme_disc(102002, 0.0);
-    let peak = out.results.ucs;
+    let peak = out.results.peak_stress;
     eprintln!("peak platen stress {:.2} MPa", peak / 1e6);
     assert!(peak > 5e6, "peak platen stress {peak:e} Pa");
     let row = out
@@ -132,16 +132,16 @@ fn jaw_friction_keeps_a_disc_from_slipping_out() {
     let held = programme_disc(104054, rockdem::scene::Loading::default().jaw_friction);
     eprintln!(
         "frictionless {:.1} MPa, {} cracks; held {:.1} MPa, {} cracks",
-        free.results.ucs / 1e6,
+        free.results.peak_stress / 1e6,
         free.record.cracks.len(),
-        held.results.ucs / 1e6,
+        held.results.peak_stress / 1e6,
         held.record.cracks.len()
     );
     assert!(
-        free.results.ucs < 0.5 * held.results.ucs,
+        free.results.peak_stress < 0.5 * held.results.peak_stress,
         "frictionless {:e} Pa, held {:e} Pa",
-        free.results.ucs,
-        held.results.ucs
+        free.results.peak_stress,
+        held.results.peak_stress
     );
     assert!(
         held.record.cracks.len() >= 10 && free.record.cracks.len() < 5,

@@ -37,7 +37,10 @@ fn layered_rock_at_k_100_percent_is_within_the_spread_of_intact_rock() {
             .iter()
             .map(|&s| {
                 let out = job::run(&scene(s, k), &mut Silent).unwrap();
-                (out.results.ucs / 1e6, out.results.young_tangent / 1e9)
+                (
+                    out.results.peak_stress / 1e6,
+                    out.results.young_tangent / 1e9,
+                )
             })
             .unzip()
     };
@@ -55,9 +58,9 @@ fn layered_rock_at_k_100_percent_is_within_the_spread_of_intact_rock() {
     );
     let weak = job::run(&scene(7, Some(0.0)), &mut Silent).unwrap();
     assert!(
-        weak.results.ucs / 1e6 < 0.2 * mu_i,
+        weak.results.peak_stress / 1e6 < 0.2 * mu_i,
         "K = 0: UCS {}",
-        weak.results.ucs / 1e6
+        weak.results.peak_stress / 1e6
     );
 }
 

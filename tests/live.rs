@@ -51,7 +51,10 @@ fn a_live_run_played_to_the_end_is_the_batch_test() {
     else {
         unreachable!()
     };
-    assert_eq!(live.ucs.to_bits(), batch.results.ucs.to_bits());
+    assert_eq!(
+        live.peak_stress.to_bits(),
+        batch.results.peak_stress.to_bits()
+    );
     assert_eq!(
         live.young_tangent.to_bits(),
         batch.results.young_tangent.to_bits()

@@ -79,7 +79,7 @@ fn cmd_calibrate(
         let mut bar = RunMonitor::new(quiet, "calibrating");
         let out = job::run(s, &mut bar)?;
         bar.finish();
-        let v = (out.results.ucs, out.results.young_tangent);
+        let v = (out.results.peak_stress, out.results.young_tangent);
         last = Some(out);
         Ok(v)
     };

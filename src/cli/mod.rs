@@ -256,7 +256,7 @@ fn run_scenarios(
                         let r = &out.results;
                         say(format!(
                             "{name}: UCS {:.1} MPa, E {:.2} GPa, CIS {}, cracks {}/{} matrix, {}/{} joint, {} particles ({:.0} s)",
-                            r.ucs / MPA,
+                            r.peak_stress / MPA,
                             r.young_tangent / 1e9,
                             r.cis.map(|v| format!("{:.1} MPa", v / MPA)).unwrap_or("-".into()),
                             r.cracks_tensile,

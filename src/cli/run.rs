@@ -150,7 +150,7 @@ fn cmd_run(path: &Path, dir: &Path, opts: RunOptions, quiet: bool) -> Result<()>
             rockdem::scene::TestKind::Brazilian => "peak F/(D·t)",
             rockdem::scene::TestKind::Biaxial => "peak σ1",
         },
-        r.ucs / MPA,
+        r.peak_stress / MPA,
         r.young_tangent / 1e9,
         r.poisson,
         r.cis.map(|v| format!("{:.1} MPa", v / MPA)).unwrap_or("-".into()),
@@ -166,7 +166,7 @@ fn cmd_run(path: &Path, dir: &Path, opts: RunOptions, quiet: bool) -> Result<()>
     if scene.loading.test == rockdem::scene::TestKind::Brazilian {
         println!(
             "Brazilian tensile strength 2F/(πDt) = {:.2} MPa",
-            output::brazilian_tensile_strength(out.results.ucs) / MPA
+            output::brazilian_tensile_strength(out.results.peak_stress) / MPA
         );
     }
     match pictures.error() {
@@ -177,13 +177,13 @@ fn cmd_run(path: &Path, dir: &Path, opts: RunOptions, quiet: bool) -> Result<()>
 
 /// The title line of a run's failure picture: the scene and its headline result.
 fn picture_title(scene: &Scene, out: &job::JobOutcome) -> String {
-    let peak = out.results.ucs / MPA;
+    let peak = out.results.peak_stress / MPA;
     match scene.loading.test {
         rockdem::scene::TestKind::Ucs => format!("{}: UCS {peak:.1} MPa", scene.name),
         rockdem::scene::TestKind::Brazilian => format!(
             "{}: σt {:.1} MPa",
             scene.name,
-            output::brazilian_tensile_strength(out.results.ucs) / MPA
+            output::brazilian_tensile_strength(out.results.peak_stress) / MPA
         ),
         rockdem::scene::TestKind::Biaxial => format!(
             "{}: σ3 {:.0} MPa, peak σ1 {peak:.1} MPa",

@@ -54,19 +54,19 @@ fn write_run_plots(staging: &Staging, scene: &Scene, out: &JobOutcome) -> Result
         crate::scene::TestKind::Ucs => format!(
             "{} — UCS {:.1} MPa, E {:.2} GPa",
             scene.name,
-            out.results.ucs / MPA,
+            out.results.peak_stress / MPA,
             out.results.young_tangent / 1e9
         ),
         crate::scene::TestKind::Brazilian => format!(
             "{} — Brazilian: tensile strength 2F/(πDt) = {:.1} MPa (axis: F/(D·t))",
             scene.name,
-            brazilian_tensile_strength(out.results.ucs) / MPA
+            brazilian_tensile_strength(out.results.peak_stress) / MPA
         ),
         crate::scene::TestKind::Biaxial => format!(
             "{} — biaxial at σ3 = {:.1} MPa: peak σ1 {:.1} MPa, E {:.2} GPa",
             scene.name,
             scene.loading.confining_stress_mpa,
-            out.results.ucs / MPA,
+            out.results.peak_stress / MPA,
             out.results.young_tangent / 1e9
         ),
     };
@@ -319,9 +319,9 @@ pub fn summary(scene: &Scene, out: &JobOutcome, wall_s: f64) -> RunSummary {
         scene: scene.name.clone(),
         seed: scene.seed,
         test: format!("{:?}", scene.loading.test),
-        ucs_mpa: r.ucs / MPA,
+        ucs_mpa: r.peak_stress / MPA,
         tensile_strength_mpa: (scene.loading.test == crate::scene::TestKind::Brazilian)
-            .then(|| brazilian_tensile_strength(r.ucs) / MPA),
+            .then(|| brazilian_tensile_strength(r.peak_stress) / MPA),
         confining_stress_mpa: (scene.loading.test == crate::scene::TestKind::Biaxial)
             .then_some(scene.loading.confining_stress_mpa),
         young_gpa: r.young_tangent / 1e9,

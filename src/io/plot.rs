@@ -55,7 +55,7 @@ pub fn curve_png(path: &Path, title: &str, peak_label: &str, out: &JobOutcome) -
     let r = &out.results;
     let root = BitMapBackend::new(path, (1100, 700)).into_drawing_area();
     root.fill(&WHITE).map_err(err)?;
-    let max_stress = (r.ucs / MPA * 1.1).max(1.0);
+    let max_stress = (r.peak_stress / MPA * 1.1).max(1.0);
     let max_axial = curve.iter().map(|c| c.strain_axial).fold(1e-6, f64::max) * 100.0;
     let min_lat = curve.iter().map(|c| c.strain_lateral).fold(0.0, f64::min) * 100.0;
     let x_lo = (min_lat * 1.1).min(-0.05 * max_axial);
@@ -129,7 +129,7 @@ pub fn curve_png(path: &Path, title: &str, peak_label: &str, out: &JobOutcome) -
         .legend(|(x, y)| {
             PathElement::new([(x, y), (x + 20, y)], RGBColor(0, 130, 70).stroke_width(2))
         });
-    let mut marks = vec![(r.ucs / MPA, peak_label.to_string(), RED)];
+    let mut marks = vec![(r.peak_stress / MPA, peak_label.to_string(), RED)];
     if let Some(cis) = r.cis {
         marks.push((cis / MPA, "CIS".into(), RGBColor(230, 140, 0)));
     }

@@ -25,11 +25,13 @@ use crate::lab_test::ae::{rate_per_window, AeWindow};
 use crate::lab_test::loading::{CurveRow, TestRecord};
 use serde::{Deserialize, Serialize};
 
-/// The results of one compression test, SI units.
+/// The results of one test (UCS, Brazilian or biaxial: all load the specimen in compression
+/// between platens), SI units.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CompressionResults {
-    /// Peak stress, Pa.
-    pub ucs: f64,
+    /// The peak platen stress F/(W·t), Pa: the UCS of a UCS test, the peak σ1 of a biaxial
+    /// test, F/(D·t) of a Brazilian test (its tensile strength is 2/π of it).
+    pub peak_stress: f64,
     pub peak_step: u64,
     pub peak_strain: f64,
     /// Tangent Young's modulus at 50 % UCS, Pa.
@@ -199,7 +201,7 @@ pub fn analyse(record: &TestRecord) -> CompressionResults {
 
     let count = |kind| record.cracks.iter().filter(|c| c.kind == kind).count();
     CompressionResults {
-        ucs,
+        peak_stress: ucs,
         peak_step,
         peak_strain: peak_row.map(|r| r.strain_axial).unwrap_or(0.0),
         young_tangent,

@@ -296,7 +296,7 @@ impl App {
                 Event::Warning(w) => self.messages.push(format!("warning: {w}")),
                 Event::Error(e) => self.messages.push(format!("error: {e}")),
                 Event::Finished(r) => {
-                    self.status = format!("finished: UCS {:.1} MPa", r.ucs / MPA);
+                    self.status = format!("finished: UCS {:.1} MPa", r.peak_stress / MPA);
                     self.results = Some(*r);
                 }
             }
@@ -625,7 +625,7 @@ impl App {
             ui.heading("Result");
             ui.label(format!(
                 "UCS {:.1} MPa   E {:.2} GPa   ν {:.3}",
-                r.ucs / MPA,
+                r.peak_stress / MPA,
                 r.young_tangent / 1e9,
                 r.poisson
             ));

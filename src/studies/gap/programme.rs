@@ -138,7 +138,7 @@ pub fn run_programme(scene: &Scene, p: &Programme) -> Result<ProgrammeRun> {
     ucs_scene.loading.test = TestKind::Ucs;
     let out = job::run(&ucs_scene, &mut job::Silent)?;
     let r = &out.results;
-    let ucs = r.ucs;
+    let ucs = r.peak_stress;
     let mut o = Observables::new();
     o.insert("ucs_mpa".into(), ucs / MPA);
     o.insert("young_gpa".into(), r.young_tangent / 1e9);
@@ -176,7 +176,7 @@ pub fn run_programme(scene: &Scene, p: &Programme) -> Result<ProgrammeRun> {
     super::crack_observables(&cracks, &mut o);
     if p.brazilian {
         let out = job::run(&brazilian_disc(scene), &mut job::Silent)?;
-        let st = crate::io::output::brazilian_tensile_strength(out.results.ucs);
+        let st = crate::io::output::brazilian_tensile_strength(out.results.peak_stress);
         o.insert("tensile_ratio".into(), st / ucs);
     }
     if let Some(ratio) = p.confinement_ratio {
@@ -185,7 +185,10 @@ pub fn run_programme(scene: &Scene, p: &Programme) -> Result<ProgrammeRun> {
         let s3 = ratio * ucs;
         c.loading.confining_stress_mpa = s3 / MPA;
         let out = job::run(&c, &mut job::Silent)?;
-        o.insert("confinement_gain".into(), (out.results.ucs - ucs) / s3);
+        o.insert(
+            "confinement_gain".into(),
+            (out.results.peak_stress - ucs) / s3,
+        );
         let (lo, hi) = CONFINED_POISSON_BAND;
         if let Some(nu) =
             crate::lab_test::measurement::poisson_in_deviator_band(&out.record.curve, lo, hi)
