@@ -275,3 +275,16 @@ fn there_are_no_import_cycles_between_module_files() {
     }
     assert!(cycles.is_empty(), "import cycles:\n{}", cycles.join("\n"));
 }
+
+/// The library's errors are typed (thiserror), each naming what failed and where; `anyhow`,
+/// which erases the type, is for the binary's `cli` alone.
+#[test]
+fn anyhow_is_only_in_the_binary() {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let users: Vec<String> = modules(&src)
+        .into_iter()
+        .filter(|(m, t)| *m != "main" && !m.starts_with("cli") && code_only(t).contains("anyhow"))
+        .map(|(m, _)| m)
+        .collect();
+    assert!(users.is_empty(), "library modules using anyhow: {users:?}");
+}

@@ -46,7 +46,8 @@ impl GuiCommand {
             inspector: self.inspector,
             bench_s: self.bench_s,
             max_fps: self.max_fps,
-        });
+        })
+        .map_err(Into::into);
         #[cfg(not(feature = "gui"))]
         anyhow::bail!(
             "this rockdem was built without the `gui` feature (build with the default features)"

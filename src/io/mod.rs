@@ -1,6 +1,7 @@
 //! Files and pictures: atomic output folders, CSV/JSON, plots, laboratory records, the shared colours.
 
 pub mod checkpoint;
+pub mod error;
 pub mod lab;
 pub mod output;
 pub mod palette;

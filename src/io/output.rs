@@ -6,13 +6,15 @@
 
 use crate::dem::bonds::CrackKind;
 use crate::dem::joints::Joint;
+use crate::io::error::{column, read_csv, CsvOut, FileError};
 use crate::lab_test::ae::Crack;
 use crate::lab_test::job::JobOutcome;
 use crate::lab_test::loading::CurveRow;
 use crate::lab_test::pattern::{CrackMark, FailurePattern};
 use crate::scene::{Scene, MPA};
-use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
+
+type Result<T, E = FileError> = std::result::Result<T, E>;
 use std::path::{Path, PathBuf};
 
 /// Writes all outputs of one run into `dir`, atomically.
@@ -31,8 +33,7 @@ pub fn write_run_into(
 ) -> Result<PathBuf> {
     let checkpoint = staging.path("checkpoint.bin");
     if checkpoint.exists() {
-        std::fs::remove_file(&checkpoint)
-            .with_context(|| format!("cannot remove {}", checkpoint.display()))?;
+        std::fs::remove_file(&checkpoint).map_err(FileError::io("remove", &checkpoint))?;
     }
     save_snapshot(&staging.path(SNAPSHOT_FILE), &out.snapshot)?;
     write_curve(&staging.path("curve.csv"), &out.record.curve)?;
@@ -42,7 +43,9 @@ pub fn write_run_into(
     write_joints(&staging.path("joints.csv"), &out.specimen.model.joints)?;
     #[cfg(feature = "plots")]
     write_run_plots(&staging, scene, out)?;
-    std::fs::write(staging.path("scene.ron"), scene.to_ron_string())?;
+    let scene_file = staging.path("scene.ron");
+    std::fs::write(&scene_file, scene.to_ron_string())
+        .map_err(FileError::io("write", &scene_file))?;
     write_json(&staging.path("summary.json"), &summary(scene, out, wall_s))?;
     staging.commit()
 }
@@ -126,11 +129,10 @@ pub fn failure_pattern(out: &JobOutcome) -> FailurePattern {
 
 /// `joints.csv`: set, x1_m, y1_m, x2_m, y2_m of every joint segment.
 pub fn write_joints(path: &Path, joints: &[Joint]) -> Result<()> {
-    let mut w =
-        csv::Writer::from_path(path).with_context(|| format!("cannot write {}", path.display()))?;
-    w.write_record(["set", "x1_m", "y1_m", "x2_m", "y2_m"])?;
+    let mut w = CsvOut::create(path)?;
+    w.row(["set", "x1_m", "y1_m", "x2_m", "y2_m"])?;
     for j in joints {
-        w.write_record([
+        w.row([
             j.set.to_string(),
             format!("{:.9e}", j.a.x),
             format!("{:.9e}", j.a.y),
@@ -138,7 +140,7 @@ pub fn write_joints(path: &Path, joints: &[Joint]) -> Result<()> {
             format!("{:.9e}", j.b.y),
         ])?;
     }
-    w.flush()?;
+    w.finish()?;
     Ok(())
 }
 
@@ -150,17 +152,19 @@ pub const SNAPSHOT_FILE: &str = "final.snap";
 
 /// Saves a snapshot (postcard, compact binary).
 pub fn save_snapshot(path: &Path, snap: &crate::lab_test::snapshot::Snapshot) -> Result<()> {
-    let bytes = postcard::to_allocvec(snap)?;
-    std::fs::write(path, bytes).with_context(|| format!("cannot write {}", path.display()))
+    let bytes = postcard::to_allocvec(snap).map_err(|e| FileError::malformed(path, e))?;
+    std::fs::write(path, bytes).map_err(FileError::io("write", path))
 }
 
 /// Loads a snapshot saved by `save_snapshot`.
 pub fn load_snapshot(path: &Path) -> Result<crate::lab_test::snapshot::Snapshot> {
-    let bytes = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
-    postcard::from_bytes(&bytes).with_context(|| {
-        format!(
-            "{} is not a rockdem snapshot of this version (re-run the scene to write it again)",
-            path.display()
+    let bytes = std::fs::read(path).map_err(FileError::io("read", path))?;
+    postcard::from_bytes(&bytes).map_err(|e| {
+        FileError::malformed(
+            path,
+            format!(
+                "not a rockdem snapshot of this version (re-run the scene to write it again): {e}"
+            ),
         )
     })
 }
@@ -175,11 +179,9 @@ impl Staging {
     pub fn new(target: &Path) -> Result<Self> {
         let dir = Self::staging_dir(target);
         if dir.exists() {
-            std::fs::remove_dir_all(&dir)
-                .with_context(|| format!("cannot clear {}", dir.display()))?;
+            std::fs::remove_dir_all(&dir).map_err(FileError::io("clear", &dir))?;
         }
-        std::fs::create_dir_all(&dir)
-            .with_context(|| format!("cannot create {}", dir.display()))?;
+        std::fs::create_dir_all(&dir).map_err(FileError::io("create", &dir))?;
         Ok(Self {
             dir,
             target: target.to_path_buf(),
@@ -190,8 +192,7 @@ impl Staging {
     /// it while it goes (frames, checkpoints) and commits at the end.
     pub fn reuse(target: &Path) -> Result<Self> {
         let fresh = Self::staging_dir(target);
-        std::fs::create_dir_all(&fresh)
-            .with_context(|| format!("cannot create {}", fresh.display()))?;
+        std::fs::create_dir_all(&fresh).map_err(FileError::io("create", &fresh))?;
         Ok(Self {
             dir: fresh,
             target: target.to_path_buf(),
@@ -216,10 +217,10 @@ impl Staging {
     pub fn commit(self) -> Result<PathBuf> {
         if self.target.exists() {
             std::fs::remove_dir_all(&self.target)
-                .with_context(|| format!("cannot replace {}", self.target.display()))?;
+                .map_err(FileError::io("replace", &self.target))?;
         }
         std::fs::rename(&self.dir, &self.target)
-            .with_context(|| format!("cannot move results into {}", self.target.display()))?;
+            .map_err(FileError::io("move results into", &self.target))?;
         Ok(self.target)
     }
 }
@@ -308,9 +309,9 @@ fn nan_if_null<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> 
 /// Reads `summary.json` of the run folder `run`.
 pub fn read_summary(run: &Path) -> Result<RunSummary> {
     let file = run.join("summary.json");
-    let text = std::fs::read_to_string(&file)
-        .with_context(|| format!("cannot read {}", file.display()))?;
-    serde_json::from_str(&text).with_context(|| format!("{} is not a run summary", file.display()))
+    let text = std::fs::read_to_string(&file).map_err(FileError::io("read", &file))?;
+    serde_json::from_str(&text)
+        .map_err(|e| FileError::malformed(&file, format!("not a run summary: {e}")))
 }
 
 pub fn summary(scene: &Scene, out: &JobOutcome, wall_s: f64) -> RunSummary {
@@ -365,17 +366,21 @@ pub fn summary(scene: &Scene, out: &JobOutcome, wall_s: f64) -> RunSummary {
     }
 }
 
+/// Writes `contents` to `path`, the error naming the file.
+pub fn write_file(path: &Path, contents: impl AsRef<[u8]>) -> Result<()> {
+    std::fs::write(path, contents).map_err(FileError::io("write", path))
+}
+
 pub fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<()> {
-    let text = serde_json::to_string_pretty(value)?;
-    std::fs::write(path, text + "\n").with_context(|| format!("cannot write {}", path.display()))
+    let text = serde_json::to_string_pretty(value).map_err(FileError::json(path))?;
+    std::fs::write(path, text + "\n").map_err(FileError::io("write", path))
 }
 
 /// `curve.csv`: step, time_s, strain_axial, strain_lateral, stress_mpa, cracks_tensile,
 /// cracks_shear, then the platen stresses and energies behind the quasi-static checks.
 pub fn write_curve(path: &Path, curve: &[CurveRow]) -> Result<()> {
-    let mut w =
-        csv::Writer::from_path(path).with_context(|| format!("cannot write {}", path.display()))?;
-    w.write_record([
+    let mut w = CsvOut::create(path)?;
+    w.row([
         "step",
         "time_s",
         "strain_axial",
@@ -392,7 +397,7 @@ pub fn write_curve(path: &Path, curve: &[CurveRow]) -> Result<()> {
         "strain_energy_j",
     ])?;
     for r in curve {
-        w.write_record([
+        w.row([
             r.step.to_string(),
             format!("{:.9e}", r.time_s),
             format!("{:.9e}", r.strain_axial),
@@ -409,17 +414,16 @@ pub fn write_curve(path: &Path, curve: &[CurveRow]) -> Result<()> {
             format!("{:.6e}", r.strain_energy),
         ])?;
     }
-    w.flush()?;
+    w.finish()?;
     Ok(())
 }
 
 /// `cracks.csv`: step, x_m, y_m, kind, angle_deg, stress_mpa.
 pub fn write_cracks(path: &Path, cracks: &[Crack]) -> Result<()> {
-    let mut w =
-        csv::Writer::from_path(path).with_context(|| format!("cannot write {}", path.display()))?;
-    w.write_record(["step", "x_m", "y_m", "kind", "angle_deg", "stress_mpa"])?;
+    let mut w = CsvOut::create(path)?;
+    w.row(["step", "x_m", "y_m", "kind", "angle_deg", "stress_mpa"])?;
     for c in cracks {
-        w.write_record([
+        w.row([
             c.step.to_string(),
             format!("{:.9e}", c.pos.x),
             format!("{:.9e}", c.pos.y),
@@ -428,37 +432,35 @@ pub fn write_cracks(path: &Path, cracks: &[Crack]) -> Result<()> {
             format!("{:.6}", c.stress / MPA),
         ])?;
     }
-    w.flush()?;
+    w.finish()?;
     Ok(())
 }
 
 /// `ae_stress.csv`: AE events before the peak per 5 MPa of axial stress (the paper's Fig. 3b
 /// reads the AE rate against stress).
 pub fn write_ae_per_stress(path: &Path, out: &JobOutcome) -> Result<()> {
-    let mut w =
-        csv::Writer::from_path(path).with_context(|| format!("cannot write {}", path.display()))?;
-    w.write_record(["stress_from_mpa", "stress_to_mpa", "events"])?;
+    let mut w = CsvOut::create(path)?;
+    w.row(["stress_from_mpa", "stress_to_mpa", "events"])?;
     let bin = crate::lab_test::ae::STRESS_BIN;
     for (lo, events) in
         crate::lab_test::ae::rate_per_stress(&out.record.cracks, out.results.peak_step, bin)
     {
-        w.write_record([
+        w.row([
             format!("{:.1}", lo / MPA),
             format!("{:.1}", (lo + bin) / MPA),
             events.to_string(),
         ])?;
     }
-    w.flush()?;
+    w.finish()?;
     Ok(())
 }
 
 /// `ae.csv`: AE events per step window with the stress at the window's end.
 pub fn write_ae(path: &Path, out: &JobOutcome) -> Result<()> {
-    let mut w =
-        csv::Writer::from_path(path).with_context(|| format!("cannot write {}", path.display()))?;
-    w.write_record(["step_start", "step_end", "events", "stress_mpa", "pre_peak"])?;
+    let mut w = CsvOut::create(path)?;
+    w.row(["step_start", "step_end", "events", "stress_mpa", "pre_peak"])?;
     for a in &out.results.ae_windows {
-        w.write_record([
+        w.row([
             a.step_start.to_string(),
             a.step_end.to_string(),
             a.events.to_string(),
@@ -466,7 +468,7 @@ pub fn write_ae(path: &Path, out: &JobOutcome) -> Result<()> {
             a.pre_peak.to_string(),
         ])?;
     }
-    w.flush()?;
+    w.finish()?;
     Ok(())
 }
 
@@ -474,25 +476,22 @@ pub fn write_ae(path: &Path, out: &JobOutcome) -> Result<()> {
 pub fn read_pattern(run: &Path) -> Result<(FailurePattern, Vec<Joint>, f64)> {
     let summary = read_summary(run)?;
     let (w, h) = (summary.width_m, summary.height_m);
+    let file = run.join("cracks.csv");
     let mut cracks = Vec::new();
-    let mut r = csv::Reader::from_path(run.join("cracks.csv"))?;
-    for rec in r.records() {
-        let rec = rec?;
-        let kind = CrackKind::from_name(&rec[3]).unwrap_or(CrackKind::JointShear);
+    for rec in read_csv(&file)? {
         cracks.push(CrackMark {
-            pos: glam::DVec2::new(rec[1].parse()?, rec[2].parse()?),
-            angle_deg: rec[4].parse()?,
-            kind,
+            pos: glam::DVec2::new(column(&rec, 1, &file)?, column(&rec, 2, &file)?),
+            angle_deg: column(&rec, 4, &file)?,
+            kind: CrackKind::from_name(rec.get(3).unwrap_or("")).unwrap_or(CrackKind::JointShear),
         });
     }
+    let file = run.join("joints.csv");
     let mut joints = Vec::new();
-    let mut r = csv::Reader::from_path(run.join("joints.csv"))?;
-    for rec in r.records() {
-        let rec = rec?;
+    for rec in read_csv(&file)? {
         joints.push(Joint {
-            set: rec[0].parse()?,
-            a: glam::DVec2::new(rec[1].parse()?, rec[2].parse()?),
-            b: glam::DVec2::new(rec[3].parse()?, rec[4].parse()?),
+            set: column(&rec, 0, &file)?,
+            a: glam::DVec2::new(column(&rec, 1, &file)?, column(&rec, 2, &file)?),
+            b: glam::DVec2::new(column(&rec, 3, &file)?, column(&rec, 4, &file)?),
         });
     }
     // Genesis keeps the box at the origin, so the pattern's box is (0,0)–(w,h).

@@ -4,16 +4,18 @@
 use crate::dem::bonds::CrackKind;
 use crate::dem::joints::Joint;
 use crate::dem::particles::Body;
+use crate::io::error::PlotError;
 use crate::lab_test::job::JobOutcome;
 use crate::lab_test::pattern::FailurePattern;
 use crate::scene::MPA;
-use anyhow::{anyhow, Result};
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 use std::path::Path;
 use std::sync::Once;
+
+type Result<T, E = PlotError> = std::result::Result<T, E>;
 
 pub static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
 static REGISTER: Once = Once::new();
@@ -43,8 +45,8 @@ pub(crate) fn legend<'a, 'b: 'a>(
         .map_err(err)
 }
 
-pub(crate) fn err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
-    anyhow!("plotting failed: {e:?}")
+pub(crate) fn err<E: std::fmt::Debug>(e: E) -> PlotError {
+    PlotError(format!("{e:?}"))
 }
 
 /// Stress–strain (axial and lateral) with AE events per step window as bars on a second axis.

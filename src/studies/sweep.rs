@@ -4,9 +4,9 @@
 //! `joints.layered.angle_deg`) is set to the value, and the tree is read back as a scene and
 //! validated like a file, so a bad path or value is refused before anything runs.
 
+use crate::io::error::{CsvOut, FileError};
 use crate::io::output::{read_summary, RunSummary};
 use crate::scene::{Scene, SceneError, SweepSpec};
-use anyhow::{Context, Result};
 use serde_json::Value;
 use std::path::Path;
 
@@ -123,7 +123,7 @@ pub fn write_sweep_table(
     field: &str,
     scenarios: &[Scenario],
     dir: &Path,
-) -> Result<Vec<SweepRow>> {
+) -> Result<Vec<SweepRow>, FileError> {
     let mut rows = Vec::new();
     for s in scenarios {
         rows.push(SweepRow {
@@ -131,20 +131,19 @@ pub fn write_sweep_table(
             summary: read_summary(&dir.join(&s.name))?,
         });
     }
-    let mut w =
-        csv::Writer::from_path(path).with_context(|| format!("cannot write {}", path.display()))?;
+    let mut w = CsvOut::create(path)?;
     let mut header = vec!["scenario".to_string(), field.to_string()];
     header.extend(SWEEP_COLUMNS.iter().map(|c| c.to_string()));
-    w.write_record(&header)?;
+    w.row(&header)?;
     for (s, r) in scenarios.iter().zip(&rows) {
         let mut rec = vec![s.name.clone(), format!("{}", s.value)];
         rec.extend(SWEEP_COLUMNS.iter().map(|c| match r.field(c) {
             Some(Value::Number(n)) => n.to_string(),
             _ => String::new(),
         }));
-        w.write_record(&rec)?;
+        w.row(&rec)?;
     }
-    w.flush()?;
+    w.finish()?;
     Ok(rows)
 }
 
@@ -181,7 +180,7 @@ pub fn write_sweep_pictures(
     sweep: &SweepSpec,
     scenarios: &[Scenario],
     rows: &[SweepRow],
-) -> Result<()> {
+) -> Result<(), FileError> {
     let x = |r: &SweepRow| r.value * sweep.plot_scale;
     let reference = |name: &str| {
         sweep
@@ -240,7 +239,8 @@ pub fn write_sweep_pictures(
         &format!("{}: failure patterns (red/blue: matrix tensile/shear; orange/green: joint tensile/shear)", base.name),
         &views,
         columns,
-    )
+    )?;
+    Ok(())
 }
 
 #[cfg(test)]

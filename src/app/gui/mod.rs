@@ -48,8 +48,22 @@ pub struct GuiOptions {
 /// The default redraw cap on a software rasteriser (llvmpipe), which shares the solver's cores.
 pub const SOFTWARE_FPS: f64 = 4.0;
 
+/// Why the window could not open, or a scene could not be loaded into it.
+#[derive(Debug, thiserror::Error)]
+pub enum GuiError {
+    #[error("cannot read scene file {}: {source}", path.display())]
+    Read {
+        path: std::path::PathBuf,
+        source: std::io::Error,
+    },
+    #[error(transparent)]
+    Scene(#[from] crate::scene::SceneError),
+    #[error("the GUI could not start: {0}")]
+    Start(String),
+}
+
 /// Opens the window and runs until it is closed.
-pub fn run(opts: GuiOptions) -> anyhow::Result<()> {
+pub fn run(opts: GuiOptions) -> Result<(), GuiError> {
     let scene = match &opts.scene {
         Some(p) => load(p)?,
         None => default_scene(),
@@ -66,13 +80,15 @@ pub fn run(opts: GuiOptions) -> anyhow::Result<()> {
         native,
         Box::new(move |cc| Ok(Box::new(App::new(cc, scene, opts)))),
     )
-    .map_err(|e| anyhow::anyhow!("the GUI could not start: {e}"))
+    .map_err(|e| GuiError::Start(e.to_string()))
 }
 
-fn load(path: &Path) -> anyhow::Result<Scene> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| anyhow::anyhow!("cannot read scene file {}: {e}", path.display()))?;
-    Scene::from_ron_str(&text, &path.display().to_string()).map_err(|e| anyhow::anyhow!("{e}"))
+fn load(path: &Path) -> Result<Scene, GuiError> {
+    let text = std::fs::read_to_string(path).map_err(|source| GuiError::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    Ok(Scene::from_ron_str(&text, &path.display().to_string())?)
 }
 
 fn default_scene() -> Scene {
@@ -464,7 +480,7 @@ impl App {
         let path = PathBuf::from(&self.export_path);
         match r
             .picture(snap, &style, &camera)
-            .map_err(anyhow::Error::from)
+            .map_err(crate::app::render::frames::PictureError::from)
             .and_then(|p| crate::app::render::frames::write_png(&path, &p))
         {
             Ok(()) => format!("wrote {}", path.display()),

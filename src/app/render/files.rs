@@ -3,9 +3,11 @@
 
 use super::frames::write_png;
 use super::{overlay, view_box, Camera, Offscreen, Style};
+use crate::app::render::frames::PictureError;
 use crate::io::output::{load_snapshot, SNAPSHOT_FILE};
 use crate::lab_test::snapshot::Snapshot;
-use anyhow::Result;
+
+type Result<T, E = PictureError> = std::result::Result<T, E>;
 use image::RgbaImage;
 use std::path::{Path, PathBuf};
 

@@ -7,8 +7,26 @@
 //! `frames.csv` lists each frame's step, strain, stress and crack counts.
 
 use super::{Camera, Offscreen, Style};
+use crate::app::render::RenderError;
+use crate::io::error::FileError;
 use crate::lab_test::snapshot::Snapshot;
-use anyhow::{Context, Result};
+
+/// A picture or frame sequence that could not be drawn or written.
+#[derive(Debug, thiserror::Error)]
+pub enum PictureError {
+    #[error(transparent)]
+    Render(#[from] RenderError),
+    #[error(transparent)]
+    File(#[from] FileError),
+    #[error("cannot encode {}: {message}", path.display())]
+    Encode { path: PathBuf, message: String },
+    #[error("cannot start the render thread: {0}")]
+    Thread(std::io::Error),
+    #[error("the render thread panicked")]
+    Panicked,
+}
+
+type Result<T, E = PictureError> = std::result::Result<T, E>;
 use std::path::{Path, PathBuf};
 use std::sync::mpsc::{sync_channel, SyncSender};
 use std::thread::JoinHandle;
@@ -49,7 +67,7 @@ impl FrameWriter {
         interval: u64,
         from_step: u64,
     ) -> Result<FrameWriter> {
-        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+        std::fs::create_dir_all(dir).map_err(FileError::io("create", dir))?;
         keep_frames_before(&dir.join("frames.csv"), from_step)?;
         let dir: PathBuf = dir.to_path_buf();
         let (tx, rx) = sync_channel::<Snapshot>(QUEUE);
@@ -66,21 +84,23 @@ impl FrameWriter {
                     .create(true)
                     .append(true)
                     .open(&index_path)
-                    .with_context(|| format!("cannot write {}", index_path.display()))?;
+                    .map_err(FileError::io("write", &index_path))?;
                 let mut index = csv::WriterBuilder::new()
                     .has_headers(false)
                     .from_writer(file);
                 if !resumed {
-                    index.write_record([
-                        "frame",
-                        "step",
-                        "strain_axial",
-                        "stress_axial_mpa",
-                        "cracks_tensile",
-                        "cracks_shear",
-                        "cracks_joint_tensile",
-                        "cracks_joint_shear",
-                    ])?;
+                    index
+                        .write_record([
+                            "frame",
+                            "step",
+                            "strain_axial",
+                            "stress_axial_mpa",
+                            "cracks_tensile",
+                            "cracks_shear",
+                            "cracks_joint_tensile",
+                            "cracks_joint_shear",
+                        ])
+                        .map_err(FileError::csv("write", &index_path))?;
                 }
                 let mut camera: Option<Camera> = None;
                 for snap in rx {
@@ -94,23 +114,25 @@ impl FrameWriter {
                     let path = dir.join(frame_name(frame));
                     write_png(&path, &picture)?;
                     let n = snap.crack_counts();
-                    index.write_record([
-                        frame.to_string(),
-                        snap.step.to_string(),
-                        format!("{:.6e}", snap.strain_axial),
-                        format!("{:.4}", snap.stress_axial / 1e6),
-                        n[0].to_string(),
-                        n[1].to_string(),
-                        n[2].to_string(),
-                        n[3].to_string(),
-                    ])?;
+                    index
+                        .write_record([
+                            frame.to_string(),
+                            snap.step.to_string(),
+                            format!("{:.6e}", snap.strain_axial),
+                            format!("{:.4}", snap.stress_axial / 1e6),
+                            n[0].to_string(),
+                            n[1].to_string(),
+                            n[2].to_string(),
+                            n[3].to_string(),
+                        ])
+                        .map_err(FileError::csv("write", &index_path))?;
                     stats.write_s += t.elapsed().as_secs_f64();
                     stats.frames += 1;
                 }
-                index.flush()?;
+                index.flush().map_err(FileError::io("write", &index_path))?;
                 Ok((stats, renderer))
             })
-            .context("cannot start the render thread")?;
+            .map_err(PictureError::Thread)?;
         Ok(FrameWriter {
             tx: Some(tx),
             handle: Some(handle),
@@ -137,9 +159,7 @@ impl FrameWriter {
     pub fn finish(mut self) -> Result<(FrameStats, Offscreen)> {
         self.tx = None;
         let handle = self.handle.take().expect("finished once");
-        handle
-            .join()
-            .map_err(|_| anyhow::anyhow!("the render thread panicked"))?
+        handle.join().map_err(|_| PictureError::Panicked)?
     }
 }
 
@@ -149,11 +169,9 @@ fn keep_frames_before(index: &Path, step: u64) -> Result<()> {
         return Ok(());
     }
     if step == 0 {
-        return std::fs::remove_file(index)
-            .with_context(|| format!("cannot remove {}", index.display()));
+        return Ok(std::fs::remove_file(index).map_err(FileError::io("remove", index))?);
     }
-    let text = std::fs::read_to_string(index)
-        .with_context(|| format!("cannot read {}", index.display()))?;
+    let text = std::fs::read_to_string(index).map_err(FileError::io("read", index))?;
     let mut kept = String::new();
     for (k, line) in text.lines().enumerate() {
         let row_step = line.split(',').nth(1).and_then(|v| v.parse::<u64>().ok());
@@ -162,7 +180,7 @@ fn keep_frames_before(index: &Path, step: u64) -> Result<()> {
             kept.push('\n');
         }
     }
-    std::fs::write(index, kept).with_context(|| format!("cannot write {}", index.display()))
+    Ok(std::fs::write(index, kept).map_err(FileError::io("write", index))?)
 }
 
 /// Writes a picture as an RGB PNG through a temporary file, so a killed run never leaves a
@@ -173,8 +191,7 @@ pub fn write_png(path: &Path, picture: &image::RgbaImage) -> Result<()> {
     let rgb = image::DynamicImage::ImageRgba8(picture.clone()).into_rgb8();
     let tmp = path.with_extension("png.tmp");
     {
-        let file = std::fs::File::create(&tmp)
-            .with_context(|| format!("cannot write {}", tmp.display()))?;
+        let file = std::fs::File::create(&tmp).map_err(FileError::io("write", &tmp))?;
         let w = std::io::BufWriter::new(file);
         PngEncoder::new_with_quality(w, CompressionType::Fast, FilterType::Adaptive)
             .write_image(
@@ -183,9 +200,12 @@ pub fn write_png(path: &Path, picture: &image::RgbaImage) -> Result<()> {
                 rgb.height(),
                 image::ExtendedColorType::Rgb8,
             )
-            .with_context(|| format!("cannot encode {}", path.display()))?;
+            .map_err(|e| PictureError::Encode {
+                path: path.to_path_buf(),
+                message: e.to_string(),
+            })?;
     }
-    std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))?;
+    std::fs::rename(&tmp, path).map_err(FileError::io("write", path))?;
     Ok(())
 }
 

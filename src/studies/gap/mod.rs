@@ -43,6 +43,7 @@
 
 mod diagnosis;
 mod effects;
+mod error;
 mod library;
 mod observables;
 mod programme;
@@ -53,6 +54,7 @@ mod study;
 
 pub use diagnosis::*;
 pub use effects::*;
+pub use error::GapError;
 pub use library::*;
 pub use observables::*;
 pub use programme::*;

@@ -3,15 +3,18 @@
 //! `gap selftest` resumes without redoing finished runs; and the library's jobs and seeds.
 
 use super::effects::*;
+use super::error::GapError;
 use super::observables::*;
 use super::residuals::*;
+use crate::io::error::FileError;
 use crate::io::lab::MapCrack;
 use crate::lab_test::job;
 use crate::scene::{Scene, TestKind, MPA};
 use crate::studies::calibrate::scaled;
-use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
+
+type Result<T, E = GapError> = std::result::Result<T, E>;
 
 /// How the diagnosis runs the model.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -218,11 +221,12 @@ impl Runner<'_> {
     pub fn run_all(&self, jobs: &[(String, Scene, Programme)]) -> Result<Vec<ProgrammeRun>> {
         use rayon::prelude::*;
         let runs = self.dir.join("runs");
-        std::fs::create_dir_all(&runs)
-            .with_context(|| format!("cannot create {}", runs.display()))?;
+        std::fs::create_dir_all(&runs).map_err(FileError::io("create", &runs))?;
+        let threads = self.parallel.max(1);
         let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(self.parallel.max(1))
-            .build()?;
+            .num_threads(threads)
+            .build()
+            .map_err(|source| GapError::Threads { threads, source })?;
         pool.install(|| {
             jobs.par_iter()
                 .map(|(name, scene, p)| {
@@ -236,11 +240,15 @@ impl Runner<'_> {
                             }
                         }
                     }
-                    let run = run_programme(scene, p).with_context(|| format!("run {name}"))?;
+                    let run = run_programme(scene, p).map_err(|e| GapError::Run {
+                        name: name.clone(),
+                        source: Box::new(e),
+                    })?;
                     // Written whole, then renamed: a killed run leaves no half file.
                     let tmp = path.with_extension("json.partial");
-                    std::fs::write(&tmp, serde_json::to_string(&run)?)?;
-                    std::fs::rename(&tmp, &path)?;
+                    let text = serde_json::to_string(&run).map_err(FileError::json(&tmp))?;
+                    std::fs::write(&tmp, text).map_err(FileError::io("write", &tmp))?;
+                    std::fs::rename(&tmp, &path).map_err(FileError::io("write", &path))?;
                     (self.progress)(name);
                     Ok(run)
                 })

@@ -3,16 +3,19 @@
 
 use super::diagnosis::*;
 use super::effects::*;
+use super::error::GapError;
 use super::library::*;
 use super::observables::*;
 use super::programme::*;
 use super::residuals::*;
+use crate::io::error::FileError;
 use crate::io::lab::{self, LabRecord, MapCrack};
 use crate::scene::{Scene, MPA};
 use crate::studies::calibrate::{calibrate, scaled, Targets};
-use anyhow::{Context, Result};
 use serde::Serialize;
 use std::path::Path;
+
+type Result<T, E = GapError> = std::result::Result<T, E>;
 
 /// A lab record with its curves and crack map, as read from files.
 pub struct LabData {
@@ -25,17 +28,16 @@ pub struct LabData {
 impl LabData {
     /// Reads the record and the files it names (relative to it).
     pub fn read(path: &Path) -> Result<LabData> {
-        let text = std::fs::read_to_string(path)
-            .with_context(|| format!("cannot read lab record {}", path.display()))?;
+        let text = std::fs::read_to_string(path).map_err(FileError::io("read lab record", path))?;
         let record = LabRecord::from_ron_str(&text, &path.display().to_string())?;
         let dir = path.parent().unwrap_or(Path::new("."));
         let read = |name: &str| -> Result<(String, String)> {
             let p = dir.join(name);
             let shown = p.display().to_string();
-            let text = std::fs::read_to_string(&p).with_context(|| {
-                format!(
-                    "{}: cannot read the file named by the record: {shown}",
-                    path.display()
+            let text = std::fs::read_to_string(&p).map_err(|e| {
+                FileError::malformed(
+                    path,
+                    format!("cannot read the file named by the record: {shown}: {e}"),
                 )
             })?;
             Ok((text, shown))

@@ -2,11 +2,13 @@
 //! directional UCS as polar diagrams (rev_polar.png).
 
 use super::{mean_sd, DirectionalUcs, PropertyRev, RevRow, RevScenario};
+use crate::io::error::PlotError;
 use crate::io::plot::{err, legend, nice_step, register_font, set_colour};
 use crate::scene::{RevSpec, Scene};
-use anyhow::Result;
 use plotters::prelude::*;
 use std::path::Path;
+
+type Result<T, E = PlotError> = std::result::Result<T, E>;
 
 /// One property of the REV study: every sample (size, value, orientation index) and the mean ±
 /// sd per size, and the REV size found, if any.

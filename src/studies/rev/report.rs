@@ -6,12 +6,14 @@ use super::{
     directional_ucs, hoek_brown_mass_ucs, mean_pairwise_similarity, mean_sd, pattern_rev,
     property_revs, DirectionalUcs, PropertyRev, RevRow, RevScenario,
 };
+use crate::io::error::{CsvOut, FileError};
 use crate::io::output::{read_pattern, read_summary, write_json};
 use crate::scene::{RevCriteria, RevSpec, Scene};
-use anyhow::Result;
 use serde::Serialize;
 use std::path::Path;
 use std::time::Instant;
+
+type Result<T, E = FileError> = std::result::Result<T, E>;
 
 /// `rev.json`.
 #[derive(Debug, Clone, Serialize)]
@@ -122,11 +124,11 @@ pub fn study(
         if rows.is_empty() {
             continue;
         }
-        let mut w = csv::Writer::from_path(dir.join(file))?;
+        let mut w = CsvOut::create(&dir.join(file))?;
         for r in rows {
             w.serialize(r)?;
         }
-        w.flush()?;
+        w.finish()?;
     }
     let c = &spec.criteria;
     let props = property_revs(&rows, c);

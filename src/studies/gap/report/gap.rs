@@ -2,9 +2,11 @@
 
 #[cfg(feature = "plots")]
 use super::plots::*;
+use crate::io::error::FileError;
 use crate::studies::gap::diagnosis::*;
 use crate::studies::gap::*;
-use anyhow::Result;
+
+type Result<T, E = FileError> = std::result::Result<T, E>;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -230,6 +232,7 @@ pub fn write_gap(dir: &Path, r: &GapReport) -> Result<()> {
             "not converged (best iteration taken)"
         }
     )?;
-    std::fs::write(dir.join("gap.md"), md)?;
+    let file = dir.join("gap.md");
+    std::fs::write(&file, md).map_err(FileError::io("write", &file))?;
     Ok(())
 }

@@ -1,10 +1,12 @@
 //! The gap's pictures: residuals by stage, the ranking, the curves.
 
+use crate::io::error::PlotError;
 use crate::io::plot::{err, register_font};
 use crate::studies::gap::diagnosis::*;
 use crate::studies::gap::residuals::*;
 use crate::studies::gap::*;
-use anyhow::Result;
+
+type Result<T, E = PlotError> = std::result::Result<T, E>;
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use std::path::Path;

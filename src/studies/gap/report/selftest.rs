@@ -1,7 +1,9 @@
 //! selftest.json and selftest.md.
 
+use crate::io::error::FileError;
 use crate::studies::gap::selftest::*;
-use anyhow::Result;
+
+type Result<T, E = FileError> = std::result::Result<T, E>;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -157,6 +159,7 @@ pub fn write_selftest(dir: &Path, r: &SelftestReport) -> Result<()> {
                 .join(", ")
         )?;
     }
-    std::fs::write(dir.join("selftest.md"), md)?;
+    let file = dir.join("selftest.md");
+    std::fs::write(&file, md).map_err(FileError::io("write", &file))?;
     Ok(())
 }

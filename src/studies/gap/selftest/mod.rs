@@ -8,17 +8,21 @@ pub mod tune;
 pub use cases::*;
 pub use tune::*;
 
+use crate::io::error::FileError;
 use crate::io::lab::{self, MapCrack};
+use crate::io::output::write_file;
 use crate::scene::Scene;
 use crate::studies::gap::effects::*;
+use crate::studies::gap::error::GapError;
 use crate::studies::gap::library::*;
 use crate::studies::gap::programme::*;
 use crate::studies::gap::residuals::*;
 use crate::studies::gap::*;
-use anyhow::Result;
 use rand::Rng;
 use serde::Serialize;
 use std::path::Path;
+
+type Result<T, E = GapError> = std::result::Result<T, E>;
 
 /// Everything selftest.json holds.
 #[derive(Debug, Clone, Serialize)]
@@ -181,12 +185,13 @@ pub fn run_selftest(
     plan: SelftestPlan,
     progress: &(dyn Fn(&str) + Sync),
 ) -> Result<SelftestReport> {
-    anyhow::ensure!(
-        (2..=MAX_SPECIMENS).contains(&plan.specimens),
-        "a synthetic record of {} specimens: the self-test takes 2 to {MAX_SPECIMENS} (a record's \
-         seed-to-seed spread needs two; more would reach the next case's packings)",
-        plan.specimens
-    );
+    if !(2..=MAX_SPECIMENS).contains(&plan.specimens) {
+        return Err(GapError::Plan(format!(
+            "a synthetic record of {} specimens: the self-test takes 2 to {MAX_SPECIMENS} (a record's \
+             seed-to-seed spread needs two; more would reach the next case's packings)",
+            plan.specimens
+        )));
+    }
     let t0 = std::time::Instant::now();
     let base = match options.particles {
         Some(n) => with_particles(base, n),
@@ -228,19 +233,19 @@ pub fn run_selftest(
     let mut cases = Vec::new();
     for (spec, run) in specs.iter().zip(runs[jobs.len()..].chunks(plan.specimens)) {
         let case_dir = dir.join("cases").join(format!("{:03}", spec.0));
-        std::fs::create_dir_all(&case_dir)?;
+        std::fs::create_dir_all(&case_dir).map_err(FileError::io("create", &case_dir))?;
         let mut rng = case_rng(base.seed ^ 0xA5A5, spec.0);
         let (record, curves) = synthetic_record(run, CONFINEMENT, &mut rng);
         for (name, curve) in record.curves.iter().zip(&curves) {
-            std::fs::write(case_dir.join(name), lab::curve_csv(curve))?;
+            write_file(&case_dir.join(name), lab::curve_csv(curve))?;
         }
         let cracks: Vec<MapCrack> = run
             .iter()
             .zip(0..)
             .flat_map(|(r, j)| r.cracks.iter().map(move |&c| MapCrack { specimen: j, ..c }))
             .collect();
-        std::fs::write(case_dir.join("cracks.csv"), lab::crack_map_csv(&cracks))?;
-        std::fs::write(case_dir.join("lab.ron"), record.to_ron_string())?;
+        write_file(&case_dir.join("cracks.csv"), lab::crack_map_csv(&cracks))?;
+        write_file(&case_dir.join("lab.ron"), record.to_ron_string())?;
         // The truth, kept apart from the record the diagnosis reads.
         crate::io::output::write_json(
             &case_dir.join("truth.json"),
