@@ -1,7 +1,7 @@
 //! The live run the GUI attaches to: commands do what they say, and a run watched live is the
 //! batch job's test, bit for bit.
 
-use rockdem::app::live::{Command, Event, LiveRun, Speed};
+use rockdem::app::live::{Event, LiveRun, Request, Speed};
 use rockdem::scene::Scene;
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -33,7 +33,7 @@ fn a_live_run_played_to_the_end_is_the_batch_test() {
     let mut seen = Vec::new();
     wait_for(&run, &mut seen, |e| matches!(e, Event::Ready { .. }));
     // Step 1000, then pause: the published snapshot is at step 1000 exactly.
-    run.send(Command::Step(1000));
+    run.send(Request::Step(1000));
     let t0 = Instant::now();
     loop {
         assert!(t0.elapsed() < Duration::from_secs(60));
@@ -45,8 +45,8 @@ fn a_live_run_played_to_the_end_is_the_batch_test() {
         }
         std::thread::sleep(Duration::from_millis(5));
     }
-    run.send(Command::SetSpeed(Speed::Max));
-    run.send(Command::Play);
+    run.send(Request::SetSpeed(Speed::Max));
+    run.send(Request::Play);
     let Event::Finished(live) = wait_for(&run, &mut seen, |e| matches!(e, Event::Finished(_)))
     else {
         unreachable!()
@@ -87,8 +87,8 @@ fn reset_starts_over_and_parameters_change_mid_run() {
     let run = LiveRun::start(small());
     let mut seen = Vec::new();
     wait_for(&run, &mut seen, |e| matches!(e, Event::Ready { .. }));
-    run.send(Command::SetPlatenVelocity(0.2));
-    run.send(Command::Step(3000));
+    run.send(Request::SetPlatenVelocity(0.2));
+    run.send(Request::Step(3000));
     let t0 = Instant::now();
     let mut at = 0;
     while at != 3000 {
@@ -98,7 +98,7 @@ fn reset_starts_over_and_parameters_change_mid_run() {
         }
         std::thread::sleep(Duration::from_millis(5));
     }
-    run.send(Command::Reset);
+    run.send(Request::Reset);
     wait_for(&run, &mut seen, |e| matches!(e, Event::Ready { .. }));
     let s = run
         .snapshots
@@ -136,7 +136,7 @@ fn the_gui_ae_plot_is_ae_stress_csv() {
     let run = LiveRun::start(scene);
     let mut seen = Vec::new();
     wait_for(&run, &mut seen, |e| matches!(e, Event::Ready { .. }));
-    run.send(Command::Play);
+    run.send(Request::Play);
     wait_for(&run, &mut seen, |e| matches!(e, Event::Finished(_)));
     let mut curves = Curves::default();
     for e in seen {

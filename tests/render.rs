@@ -6,7 +6,7 @@
 
 use glam::DVec2;
 use image::RgbaImage;
-use rockdem::app::render::{gpu, Camera, Geometry, Layers, Offscreen, Style};
+use rockdem::app::render::{gpu, Camera, DrawList, Layers, Offscreen, Style};
 use rockdem::dem::bonds::CrackKind;
 use rockdem::lab_test::snapshot::{CrackSegment, Field, JointTrace, Snapshot};
 use std::path::{Path, PathBuf};
@@ -205,7 +205,7 @@ fn tiny_scene_matches_its_golden_picture_and_draws_each_feature() {
 #[test]
 fn geometry_follows_layers_and_buffers_are_reused() {
     let snap = tiny();
-    let all = Geometry::build(
+    let all = DrawList::build(
         &snap,
         &Style {
             layers: Layers {
@@ -218,7 +218,7 @@ fn geometry_follows_layers_and_buffers_are_reused() {
     assert_eq!(all.disks.len(), 7);
     // 4 bonds + 1 joint + 3 cracks + 2 walls.
     assert_eq!(all.lines.len(), 10);
-    let only_tensile = Geometry::build(
+    let only_tensile = DrawList::build(
         &snap,
         &Style {
             layers: Layers::parse("tensile").unwrap(),

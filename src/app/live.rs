@@ -29,7 +29,7 @@ pub type Waker = Box<dyn Fn() + Send + Sync>;
 
 /// What the GUI asks of the solver thread.
 #[derive(Debug, Clone)]
-pub enum Command {
+pub enum Request {
     Play,
     Pause,
     /// Run this many test steps, then pause.
@@ -132,7 +132,7 @@ impl<T> Latest<T> {
 
 /// The handle the GUI (or a test) holds.
 pub struct LiveRun {
-    commands: Sender<Command>,
+    commands: Sender<Request>,
     events: Receiver<Event>,
     pub snapshots: Arc<Latest<Snapshot>>,
     handle: Option<JoinHandle<()>>,
@@ -163,7 +163,7 @@ impl LiveRun {
         }
     }
 
-    pub fn send(&self, command: Command) {
+    pub fn send(&self, command: Request) {
         // A closed channel means the thread has ended; its last events say why.
         let _ = self.commands.send(command);
     }
@@ -181,7 +181,7 @@ impl LiveRun {
 
 impl Drop for LiveRun {
     fn drop(&mut self) {
-        let _ = self.commands.send(Command::Shutdown);
+        let _ = self.commands.send(Request::Shutdown);
         if let Some(h) = self.handle.take() {
             // Genesis cannot be interrupted; a thread still in it is left to end with the process.
             if h.is_finished() {
@@ -192,7 +192,7 @@ impl Drop for LiveRun {
 }
 
 struct SolverThread {
-    inbox: Receiver<Command>,
+    inbox: Receiver<Request>,
     outbox: Sender<Event>,
     slot: Arc<Latest<Snapshot>>,
     scene: Option<Scene>,
@@ -207,7 +207,7 @@ struct SolverThread {
 
 impl SolverThread {
     fn new(
-        inbox: Receiver<Command>,
+        inbox: Receiver<Request>,
         outbox: Sender<Event>,
         slot: Arc<Latest<Snapshot>>,
         waker: Option<Waker>,
@@ -274,34 +274,34 @@ impl SolverThread {
     }
 
     /// Applies one command; false to shut down.
-    fn apply(&mut self, command: Command) -> bool {
+    fn apply(&mut self, command: Request) -> bool {
         match command {
-            Command::Play => {
+            Request::Play => {
                 self.set_playing(self.test.as_ref().is_some_and(|(t, _)| t.stop.is_none()))
             }
-            Command::Pause => {
+            Request::Pause => {
                 self.set_playing(false);
                 self.stepping = 0;
             }
-            Command::Step(n) => self.stepping += n,
-            Command::Reset => {
+            Request::Step(n) => self.stepping += n,
+            Request::Reset => {
                 if let Some(scene) = self.scene.clone() {
                     self.build(scene);
                 }
             }
-            Command::Load(scene) => self.build(*scene),
-            Command::SetPlatenVelocity(v) => {
+            Request::Load(scene) => self.build(*scene),
+            Request::SetPlatenVelocity(v) => {
                 if let Some((t, _)) = &mut self.test {
                     t.loading.platen_velocity_m_s = v;
                 }
             }
-            Command::SetDamping(d) => {
+            Request::SetDamping(d) => {
                 if let Some((t, _)) = &mut self.test {
                     t.specimen.model.damping = d;
                 }
             }
-            Command::SetSpeed(s) => self.speed = s,
-            Command::Shutdown => return false,
+            Request::SetSpeed(s) => self.speed = s,
+            Request::Shutdown => return false,
         }
         true
     }
@@ -324,7 +324,7 @@ impl SolverThread {
                 if !self.apply(c) {
                     return;
                 }
-                let more: Vec<Command> = self.inbox.try_iter().collect();
+                let more: Vec<Request> = self.inbox.try_iter().collect();
                 for c in more {
                     if !self.apply(c) {
                         return;

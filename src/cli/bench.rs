@@ -200,7 +200,7 @@ fn cmd_bench_render(particles: usize, size: u32, frames: usize) -> Result<()> {
 }
 
 fn cmd_bench_live(particles: usize, seconds: f64) -> Result<()> {
-    use rockdem::app::live::{Command, Event, LiveRun};
+    use rockdem::app::live::{Event, LiveRun, Request};
     let scene = bench_scene(particles, None)?;
     let run = LiveRun::start(scene);
     loop {
@@ -213,7 +213,7 @@ fn cmd_bench_live(particles: usize, seconds: f64) -> Result<()> {
             None => anyhow::bail!("the live run did not get ready"),
         }
     }
-    run.send(Command::Play);
+    run.send(Request::Play);
     let mut first: Option<(Instant, u64)> = None;
     let mut last = (Instant::now(), 0u64);
     let t0 = Instant::now();

@@ -13,8 +13,8 @@ mod panels;
 pub mod state;
 mod viewport;
 
-use crate::app::live::{Command, Event, LiveRun, Speed};
-use crate::app::render::{ColorMap, Geometry, Offscreen, SceneRenderer, Style};
+use crate::app::live::{Event, LiveRun, Request, Speed};
+use crate::app::render::{ColorMap, DrawList, Offscreen, SceneRenderer, Style};
 use crate::dem::bonds::CrackKind;
 use crate::io::palette;
 use crate::lab_test::measurement::CompressionResults;
@@ -133,7 +133,7 @@ struct App {
     messages: Vec<String>,
     // The picture.
     snap: Option<Snapshot>,
-    geometry: Arc<Geometry>,
+    geometry: Arc<DrawList>,
     geometry_dirty: bool,
     style: Style,
     view: Option<View>,
@@ -213,7 +213,7 @@ impl App {
             results: None,
             messages: Vec::new(),
             snap: None,
-            geometry: Arc::new(Geometry::default()),
+            geometry: Arc::new(DrawList::default()),
             geometry_dirty: true,
             style: Style::default(),
             view: None,
@@ -257,7 +257,7 @@ impl App {
                     self.damping = scene.solver.local_damping;
                     self.scene = *scene;
                     if self.opts.play || self.opts.bench_s.is_some() {
-                        self.live.send(Command::Play);
+                        self.live.send(Request::Play);
                     }
                 }
                 Event::Row(r) => self.curves.push_row(r),
@@ -287,7 +287,7 @@ impl App {
         self.ready = false;
         self.status = "building the specimen".into();
         self.params = Params::of(&scene);
-        self.live.send(Command::Load(Box::new(scene)));
+        self.live.send(Request::Load(Box::new(scene)));
     }
 }
 
@@ -302,7 +302,7 @@ impl App {
                     .is_some_and(|s| s.step >= self.opts.screenshot_after_steps && self.ready);
             if due {
                 self.shot_requested = true;
-                self.live.send(Command::Pause);
+                self.live.send(Request::Pause);
                 let path = path.clone();
                 let done = self.shot_done.clone();
                 ctx.request_screenshot(move |image| {

@@ -12,9 +12,9 @@ impl App {
                 .clicked()
             {
                 self.live.send(if self.playing {
-                    Command::Pause
+                    Request::Pause
                 } else {
-                    Command::Play
+                    Request::Play
                 });
             }
             if ui
@@ -22,7 +22,7 @@ impl App {
                 .on_hover_text("run this many test steps, then pause")
                 .clicked()
             {
-                self.live.send(Command::Step(self.step_count));
+                self.live.send(Request::Step(self.step_count));
             }
             ui.add(
                 egui::DragValue::new(&mut self.step_count)
@@ -34,7 +34,7 @@ impl App {
                 .clicked()
             {
                 self.ready = false;
-                self.live.send(Command::Reset);
+                self.live.send(Request::Reset);
             }
             ui.separator();
             let before = (self.speed_max, self.steps_per_frame);
@@ -46,7 +46,7 @@ impl App {
                     .suffix(" steps/frame"),
             );
             if before != (self.speed_max, self.steps_per_frame) {
-                self.live.send(Command::SetSpeed(if self.speed_max {
+                self.live.send(Request::SetSpeed(if self.speed_max {
                     Speed::Max
                 } else {
                     Speed::StepsPerFrame(self.steps_per_frame)
@@ -239,12 +239,12 @@ impl App {
                 .text("platen m/s"),
         );
         if v != self.velocity {
-            self.live.send(Command::SetPlatenVelocity(self.velocity));
+            self.live.send(Request::SetPlatenVelocity(self.velocity));
         }
         let d = self.damping;
         ui.add(egui::Slider::new(&mut self.damping, 0.0..=0.95).text("damping α"));
         if d != self.damping {
-            self.live.send(Command::SetDamping(self.damping));
+            self.live.send(Request::SetDamping(self.damping));
         }
         ui.separator();
         ui.heading("Progress");

@@ -5,7 +5,7 @@ use super::*;
 
 /// The paint callback: uploads the instance lists and draws them in egui's render pass.
 struct ViewportPaint {
-    geometry: Arc<Geometry>,
+    geometry: Arc<DrawList>,
     camera: crate::app::render::Camera,
     outline_px: f32,
 }
@@ -87,7 +87,7 @@ impl App {
         let camera = view.camera(size, ppp);
         if self.geometry_dirty {
             self.style.long_side_px = camera.width.max(camera.height);
-            self.geometry = Arc::new(Geometry::build(snap, &self.style));
+            self.geometry = Arc::new(DrawList::build(snap, &self.style));
             self.geometry_dirty = false;
         }
         if self.can_draw {

@@ -6,7 +6,7 @@
 //! here, an egui paint callback in the GUI. `Offscreen` owns a device and a target and returns
 //! finished pictures (scene plus legend strip).
 
-use super::{overlay, Camera, Geometry, Snapshot, Style, BACKGROUND_RGB};
+use super::{overlay, Camera, DrawList, Snapshot, Style, BACKGROUND_RGB};
 use image::RgbaImage;
 use std::time::Instant;
 use wgpu::util::DeviceExt;
@@ -141,7 +141,7 @@ impl InstanceBuffer {
     }
 }
 
-/// The pipelines and buffers that draw a `Geometry` into a render pass.
+/// The pipelines and buffers that draw a `DrawList` into a render pass.
 pub struct SceneRenderer {
     disk_pipeline: wgpu::RenderPipeline,
     line_pipeline: wgpu::RenderPipeline,
@@ -265,7 +265,7 @@ impl SceneRenderer {
         &mut self,
         device: &wgpu::Device,
         queue: &wgpu::Queue,
-        geometry: &Geometry,
+        geometry: &DrawList,
         camera: &Camera,
         viewport_px: (f32, f32),
         outline_px: f32,
@@ -335,7 +335,7 @@ pub struct Offscreen {
     pub ctx: GpuContext,
     pub scene: SceneRenderer,
     target: Option<Target>,
-    geometry: Geometry,
+    geometry: DrawList,
     pub times: FrameTimes,
     /// Targets created so far (one per picture size).
     pub target_creations: usize,
@@ -352,7 +352,7 @@ impl Offscreen {
             ctx,
             scene,
             target: None,
-            geometry: Geometry::default(),
+            geometry: DrawList::default(),
             times: FrameTimes::default(),
             target_creations: 0,
         })

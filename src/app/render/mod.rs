@@ -4,7 +4,7 @@
 //! physics core knows nothing of it: it reads snapshots only. The work is split so that most of
 //! it can be tested without a GPU:
 //! - here, the *what*: a `Style` (layers, colour field and map, size, zoom), a `Camera` that fits
-//!   the specimen, and `Geometry::build`, which turns a snapshot into instance lists (disks and
+//!   the specimen, and `DrawList::build`, which turns a snapshot into instance lists (disks and
 //!   lines, colours already chosen) on the CPU;
 //! - `gpu`: the *how*: pipelines from `shaders/*.wgsl`, persistent instance buffers, offscreen
 //!   targets and read-back;
@@ -376,16 +376,16 @@ pub fn field_range(values: &[f32], style: &Style) -> (f64, f64) {
 /// A snapshot as instance lists: what the GPU draws, in drawing order (disks, then lines: bonds,
 /// joints, cracks, walls — cracks above traces so a joint-bond break shows on its joint).
 #[derive(Debug, Clone, Default, PartialEq)]
-pub struct Geometry {
+pub struct DrawList {
     pub disks: Vec<DiskInstance>,
     pub lines: Vec<LineInstance>,
     /// The field's colour range, SI (when a field is shown).
     pub range: Option<(f64, f64)>,
 }
 
-impl Geometry {
-    pub fn build(snap: &Snapshot, style: &Style) -> Geometry {
-        let mut g = Geometry::default();
+impl DrawList {
+    pub fn build(snap: &Snapshot, style: &Style) -> DrawList {
+        let mut g = DrawList::default();
         g.rebuild(snap, style);
         g
     }
