@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Compares two output trees of scripts/identity.sh file by file: byte for byte, except JSON
 files, compared as data with their timing fields (wall-clock seconds, speeds) removed."""
-import json, os, sys
+import json, os, re, sys
 
 TIMING = ("wall_s", "genesis_s", "test_s", "particle_steps_per_s")
 
@@ -28,6 +28,10 @@ for f in sorted(fa & fb):
     pa, pb = os.path.join(a, f), os.path.join(b, f)
     if f.endswith(".json"):
         same = strip(json.load(open(pa))) == strip(json.load(open(pb)))
+    elif f.endswith(".md"):
+        # Reports state their wall time ("604 s in all").
+        norm = lambda p: re.sub(r"\d+ s in all", "N s in all", open(p).read())
+        same = norm(pa) == norm(pb)
     else:
         same = open(pa, "rb").read() == open(pb, "rb").read()
     if not same:
