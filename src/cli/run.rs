@@ -130,6 +130,13 @@ fn cmd_run(path: &Path, dir: &Path, opts: RunOptions, quiet: bool) -> Result<()>
             dir.display()
         );
     }
+    if let Err(e @ (JobError::Diverged { .. } | JobError::NoTestData { .. })) = &result {
+        // The partial folder keeps what the run knew; no results folder is made.
+        let note = staging.path("diagnosis.txt");
+        if std::fs::write(&note, format!("{e}\n")).is_ok() {
+            eprintln!("diagnosis written to {}", note.display());
+        }
+    }
     let out = result.map_err(InputError::from)?;
     let wall_s = t0.elapsed().as_secs_f64();
     for w in &out.warnings {

@@ -4,6 +4,7 @@
 //! A job can be checkpointed while the test runs (the observer decides when) and resumed from
 //! the checkpoint; the resumed job ends bit for bit where the uninterrupted one would.
 
+use crate::dem::guard::{self, Divergence, GUARD_INTERVAL};
 use crate::dem::solver::Solver;
 use crate::lab_test::loading::{Control, LabTest, Progress, TestRecord};
 use crate::lab_test::measurement::{analyse, CompressionResults};
@@ -46,7 +47,49 @@ pub enum JobError {
     TimestepAboveCritical { dt: f64, critical: f64 },
     #[error("interrupted at test step {step}")]
     Interrupted { step: u64 },
+    /// Refused before the first step: the test would take more steps than allowed.
+    #[error("the test would take about {predicted:.3e} steps (platen travel {travel_m:.3e} m at {velocity:.3e} m/s, time step {dt:.3e} s), more than `solver.max_steps` = {limit}; about {hours:.1} h at this machine's genesis speed. Raise loading.platen_velocity_m_s, lower loading.max_axial_strain, or raise solver.max_steps")]
+    OverBudget {
+        predicted: f64,
+        limit: u64,
+        travel_m: f64,
+        velocity: f64,
+        dt: f64,
+        hours: f64,
+    },
+    /// Refused before the first step: the platen would move too far per step for the contacts.
+    #[error("field `loading.platen_velocity_m_s` = {velocity:e}: the platen would move {per_step_over_r:.3} Rmin per time step ({dt:.3e} s); above {limit} Rmin a step overruns the contacts (the test is not quasi-static and the integration can blow up). Lower it below {max_velocity:.3e} m/s")]
+    PlatenTooFast {
+        velocity: f64,
+        dt: f64,
+        per_step_over_r: f64,
+        limit: f64,
+        max_velocity: f64,
+    },
+    /// The state blew up during the test.
+    #[error("the run diverged at test step {step}: particle {particle} at ({x:.4e}, {y:.4e}) m, velocity ({vx:.3e}, {vy:.3e}) m/s: {what}. Likely cause: {cause}")]
+    Diverged {
+        step: u64,
+        particle: usize,
+        x: f64,
+        y: f64,
+        vx: f64,
+        vy: f64,
+        what: String,
+        cause: String,
+    },
+    /// The test ended before it recorded a single row: there is nothing to analyse.
+    #[error("no test data: the test stopped at step {steps} ({stop}) before recording its first row (every `loading.record_every_steps` = {every} steps)")]
+    NoTestData {
+        steps: u64,
+        stop: String,
+        every: u64,
+    },
 }
+
+/// The most a platen may move in one time step, as a fraction of Rmin: contact overlaps are
+/// ~10⁻³ R, so a tenth of Rmin per step is a hundred overlaps a step, far past quasi-static.
+pub const MAX_PLATEN_STEP_OVER_R_MIN: f64 = 0.1;
 
 /// Observer hooks for a job: genesis stages, test progress (which can stop the test), and
 /// checkpoints.
@@ -128,6 +171,7 @@ pub fn run_from(
             });
         }
     }
+    check_budget(scene, &test, genesis_s)?;
     let t1 = Instant::now();
     let steps_before = test.steps;
     let snapshot_every = observer.snapshot_interval().filter(|&n| n > 0);
@@ -136,6 +180,11 @@ pub fn run_from(
     }
     while test.stop.is_none() {
         let row = test.step(&mut solver);
+        if test.steps.is_multiple_of(GUARD_INTERVAL) {
+            if let Some(d) = guard::check(&test.specimen.model) {
+                return Err(diverged(scene, &test, &solver, d));
+            }
+        }
         if let Some(n) = snapshot_every {
             if test.steps % n == 0 {
                 observer.snapshot(test.snapshot());
@@ -163,7 +212,17 @@ pub fn run_from(
         }
     }
     let part_s = t1.elapsed().as_secs_f64();
+    if let Some(d) = guard::check(&test.specimen.model) {
+        return Err(diverged(scene, &test, &solver, d));
+    }
     let record = test.record();
+    if record.curve.is_empty() {
+        return Err(JobError::NoTestData {
+            steps: test.steps,
+            stop: format!("{:?}", record.stop),
+            every: scene.loading.record_every_steps,
+        });
+    }
     let snapshot = test.snapshot();
     let results = analyse(&record);
     let mut warnings = results.warnings(
@@ -192,4 +251,66 @@ pub fn run_from(
         dt,
         critical_dt,
     })
+}
+
+/// Refuses, before the first test step, a test that would take more than `solver.max_steps`
+/// steps, or whose platen would move more than `MAX_PLATEN_STEP_OVER_R_MIN` of Rmin per step.
+fn check_budget(scene: &Scene, test: &LabTest, genesis_s: f64) -> Result<(), JobError> {
+    let model = &test.specimen.model;
+    let dt = model.dt;
+    let velocity = scene.loading.platen_velocity_m_s;
+    let per_step_over_r = velocity * dt / scene.specimen.r_min_m;
+    if per_step_over_r > MAX_PLATEN_STEP_OVER_R_MIN {
+        return Err(JobError::PlatenTooFast {
+            velocity,
+            dt,
+            per_step_over_r,
+            limit: MAX_PLATEN_STEP_OVER_R_MIN,
+            max_velocity: MAX_PLATEN_STEP_OVER_R_MIN * scene.specimen.r_min_m / dt,
+        });
+    }
+    // The ramp averages half the speed; the stop rule usually ends a test well before the
+    // strain limit, so this is the most, not the expected.
+    let travel_m = scene.loading.max_axial_strain * test.specimen.height;
+    let predicted = travel_m / (velocity * dt) + 0.5 * scene.loading.ramp_steps as f64;
+    if predicted > scene.solver.max_steps as f64 {
+        let genesis_rate = model.particles.len() as f64 * test.specimen.genesis_steps as f64
+            / genesis_s.max(1e-9);
+        let hours = predicted * model.particles.len() as f64 / genesis_rate.max(1.0) / 3600.0;
+        return Err(JobError::OverBudget {
+            predicted,
+            limit: scene.solver.max_steps,
+            travel_m,
+            velocity,
+            dt,
+            hours,
+        });
+    }
+    Ok(())
+}
+
+/// The diagnosis of a blow-up: where, and the likeliest cause read off the state.
+fn diverged(scene: &Scene, test: &LabTest, solver: &Solver, d: Divergence) -> JobError {
+    let dt = test.specimen.model.dt;
+    let critical = solver.min_critical_timestep();
+    let cause = if dt > critical {
+        format!(
+            "the time step {dt:.3e} s is above the critical step {critical:.3e} s (stiffer or more contacts than when it was chosen): lower solver.timestep_safety, or check material.particle_kn_n_per_m and material.density_kg_m3"
+        )
+    } else {
+        format!(
+            "an overlap grew beyond a radius (a wall or platen driven faster than the contacts push back, or a stiffness far out of range): lower loading.platen_velocity_m_s ({:e} m/s) or check the material's stiffnesses",
+            scene.loading.platen_velocity_m_s
+        )
+    };
+    JobError::Diverged {
+        step: test.steps,
+        particle: d.particle,
+        x: d.pos.x,
+        y: d.pos.y,
+        vx: d.vel.x,
+        vy: d.vel.y,
+        what: d.what,
+        cause,
+    }
 }

@@ -125,7 +125,12 @@ pub fn analyse(record: &TestRecord) -> CompressionResults {
             }
         });
     let ucs = peak.max(0.0);
-    let pre = &curve[..=peak_idx.min(curve.len().saturating_sub(1))];
+    // An empty curve (a test stopped before its first row) has nothing before the peak.
+    let pre = if curve.is_empty() {
+        &curve[..0]
+    } else {
+        &curve[..=peak_idx]
+    };
     let peak_row = pre.last().copied();
     let peak_step = peak_row.map(|r| r.step).unwrap_or(0);
 

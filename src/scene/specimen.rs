@@ -141,6 +141,11 @@ pub struct SolverSpec {
     /// Verlet skin as a multiple of Rmin; neighbours are rebuilt when a particle has moved more
     /// than half of it. Default 0.4.
     pub skin_over_r_min: f64,
+    /// The most test steps a run may take. A run whose predicted count (the platen travel to
+    /// `loading.max_axial_strain` at `loading.platen_velocity_m_s`, over the time step, plus the
+    /// ramp) is larger is refused before its first step, with the prediction. Default 10⁸ (about
+    /// half an hour for the 10,000-particle Heishan specimen on 2 cores).
+    pub max_steps: u64,
 }
 
 impl Default for SolverSpec {
@@ -150,6 +155,7 @@ impl Default for SolverSpec {
             timestep_safety: 0.8,
             fixed_timestep_s: None,
             skin_over_r_min: 0.4,
+            max_steps: 100_000_000,
         }
     }
 }

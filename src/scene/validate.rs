@@ -14,6 +14,7 @@ impl Scene {
                 "this build reads scene version 1",
             );
         }
+        self.validate_ranges(file)?;
         let s = &self.specimen;
         positive("specimen.width_m", s.width_m)?;
         positive("specimen.height_m", s.height_m)?;
@@ -41,8 +42,7 @@ impl Scene {
                 "particles are too large for the specimen (need at least two diameters across)",
             );
         }
-        let approx_count = (1.0 - s.porosity) * s.width_m * s.height_m
-            / (std::f64::consts::PI * s.r_min_m * s.r_min_m * 1.8);
+        let approx_count = s.particles_in(s.width_m * s.height_m);
         if approx_count > 5.0e6 {
             return bad(
                 "specimen.r_min_m",
@@ -99,6 +99,9 @@ impl Scene {
             }
         }
         positive("solver.skin_over_r_min", v.skin_over_r_min)?;
+        if v.max_steps == 0 {
+            return bad("solver.max_steps", "0".into(), "must be at least 1");
+        }
         let l = &self.loading;
         positive("loading.platen_velocity_m_s", l.platen_velocity_m_s)?;
         if !(l.stop_fraction > 0.0 && l.stop_fraction < 1.0) {
@@ -358,6 +361,73 @@ impl Scene {
                 &format!("dfn.sets[{k}].trace_length_m.mean"),
                 set.trace_length_m.mean,
             )?;
+        }
+        Ok(())
+    }
+}
+
+/// The physically plausible range of each numeric field that has one: a value outside it is a
+/// typo or a unit slip (GPa typed for Pa), refused with the range. Wide on purpose — from soft
+/// rock analogues to the stiffest minerals — so that no real study is turned away.
+pub const RANGES: &[(&str, f64, f64, &str)] = &[
+    ("material.density_kg_m3", 100.0, 3.0e4, "from foams to the densest minerals"),
+    ("material.particle_kn_n_per_m", 1.0e3, 1.0e15, "N/m per disk of unit thickness: soft analogues to diamond"),
+    ("material.kn_over_ks", 0.1, 100.0, "kn/ks of rock models lies between 1 and 10"),
+    ("material.friction", 0.0, 10.0, "μ = 10 is a friction angle of 84°"),
+    ("material.platen_friction", 0.0, 10.0, "μ = 10 is a friction angle of 84°"),
+    ("material.bond_normal_mean_mpa", 0.0, 1.0e5, "100 GPa, beyond any rock"),
+    ("material.bond_shear_mean_mpa", 0.0, 1.0e5, "100 GPa, beyond any rock"),
+    ("specimen.isotropic_stress_mpa", 0.0, 1.0e3, "1 GPa"),
+    ("loading.platen_velocity_m_s", 0.0, 1.0e3, "1 km/s, above any laboratory or impact test"),
+    ("loading.jaw_friction", 0.0, 10.0, "μ = 10 is a friction angle of 84°"),
+    ("loading.confining_stress_mpa", 0.0, 2.0e3, "2 GPa, beyond the deepest crust"),
+];
+
+impl Scene {
+    /// Refuses a value outside its `RANGES` entry, naming the field and the range.
+    fn validate_ranges(&self, file: &str) -> Result<(), SceneError> {
+        let m = &self.material;
+        let l = &self.loading;
+        let values = [
+            ("material.density_kg_m3", m.density_kg_m3),
+            ("material.particle_kn_n_per_m", m.particle_kn_n_per_m),
+            ("material.kn_over_ks", m.kn_over_ks),
+            ("material.friction", m.friction),
+            ("material.platen_friction", m.platen_friction),
+            ("material.bond_normal_mean_mpa", m.bond_normal_mean_mpa),
+            ("material.bond_shear_mean_mpa", m.bond_shear_mean_mpa),
+            ("specimen.isotropic_stress_mpa", self.specimen.isotropic_stress_mpa),
+            ("loading.platen_velocity_m_s", l.platen_velocity_m_s),
+            ("loading.jaw_friction", l.jaw_friction),
+            ("loading.confining_stress_mpa", l.confining_stress_mpa),
+        ];
+        for (field, v) in values {
+            let &(_, lo, hi, why) = RANGES
+                .iter()
+                .find(|r| r.0 == field)
+                .expect("every ranged field is in RANGES");
+            // Non-finite values are left to the checks that follow, which say so.
+            if v.is_finite() && !(lo..=hi).contains(&v) {
+                return Err(SceneError::Invalid {
+                    file: file.to_string(),
+                    field: field.to_string(),
+                    value: format!("{v}"),
+                    message: format!("outside its plausible range [{lo:e}, {hi:e}] ({why})"),
+                });
+            }
+        }
+        for (field, k) in [
+            ("material.wall_kn_n_per_m", m.wall_kn_n_per_m),
+            ("specimen.genesis_kn_n_per_m", self.specimen.genesis_kn_n_per_m),
+        ] {
+            if let Some(k) = k.filter(|k| k.is_finite() && !(1.0e3..=1.0e15).contains(k)) {
+                return Err(SceneError::Invalid {
+                    file: file.to_string(),
+                    field: field.to_string(),
+                    value: format!("{k}"),
+                    message: "outside its plausible range [1e3, 1e15] N/m".into(),
+                });
+            }
         }
         Ok(())
     }
