@@ -81,3 +81,108 @@ fn the_analysis_copes_with_a_curve_of_any_length() {
         }
     }
 }
+
+/// A checkpoint file is refused by its header when it is foreign, truncated or corrupted, and
+/// when it was saved for another scene; a sound one loads back equal.
+#[test]
+fn a_checkpoint_is_checked_before_it_is_used() {
+    use rockdem::io::checkpoint::{load, save, CheckpointError};
+    use rockdem::lab_test::job::{new_test, Checkpoint};
+    let scene = small();
+    let (test, _) = new_test(&scene, &mut |_| {});
+    let cp = Checkpoint {
+        scene: scene.clone(),
+        test,
+        genesis_s: 1.0,
+        test_s: 0.0,
+    };
+    let dir = std::env::temp_dir().join(format!("rockdem-ckpt-{}", std::process::id()));
+    let path = dir.join("checkpoint.bin");
+    save(&path, &cp).unwrap();
+    let back = load(&path, &scene).unwrap();
+    assert_eq!(back.test.steps, cp.test.steps);
+    let good = std::fs::read(&path).unwrap();
+    let refused = |bytes: &[u8], scene: &Scene| {
+        std::fs::write(&path, bytes).unwrap();
+        match load(&path, scene) {
+            Err(e @ (CheckpointError::Foreign { .. } | CheckpointError::OtherScene { .. })) => {
+                e.to_string()
+            }
+            other => panic!("not refused: {:?}", other.map(|c| c.test.steps)),
+        }
+    };
+    assert!(refused(b"not a checkpoint", &scene).contains("no checkpoint header"));
+    assert!(refused(&good[..good.len() - 10], &scene).contains("truncated"));
+    let mut flipped = good.clone();
+    let k = good.len() / 2;
+    flipped[k] ^= 0x10;
+    assert!(refused(&flipped, &scene).contains("checksum"));
+    let mut other = scene.clone();
+    other.seed += 1;
+    assert!(refused(&good, &other).contains("different scene or seed"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Killed with SIGKILL at several moments and resumed each time, a run ends with curve.csv,
+/// cracks.csv and summary.json (timings aside) identical to an uninterrupted run's.
+#[test]
+fn a_run_killed_anywhere_resumes_to_the_same_result() {
+    let work = std::env::temp_dir().join(format!("rockdem-kill-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&work);
+    std::fs::create_dir_all(&work).unwrap();
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/scenes/small_ucs.ron");
+    let run = |out: &Path, resume: bool| {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_rockdem"));
+        c.args(["--quiet", "run"])
+            .arg(&scene)
+            .arg("--out")
+            .arg(out)
+            .args(["--no-render", "--checkpoint-every-s", "0.05"]);
+        if resume {
+            c.arg("--resume");
+        }
+        c.stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null());
+        c
+    };
+    let whole = work.join("whole");
+    assert!(run(&whole, false).status().unwrap().success());
+    let killed = work.join("killed");
+    // Kills early (in genesis, before any checkpoint), mid-test and late, each run resumed.
+    for (k, after_ms) in [150u64, 900, 1300, 1700].into_iter().enumerate() {
+        let mut child = run(&killed, k > 0).spawn().unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(after_ms));
+        let _ = child.kill();
+        let _ = child.wait();
+        if killed.exists() {
+            break;
+        }
+    }
+    if !killed.exists() {
+        assert!(run(&killed, true).status().unwrap().success());
+    }
+    for file in ["curve.csv", "cracks.csv"] {
+        assert_eq!(
+            std::fs::read(whole.join(file)).unwrap(),
+            std::fs::read(killed.join(file)).unwrap(),
+            "{file}"
+        );
+    }
+    let summary = |dir: &Path| {
+        let mut v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap())
+                .unwrap();
+        for k in [
+            "wall_s",
+            "genesis_s",
+            "test_s",
+            "particle_steps_per_s",
+            "threads",
+        ] {
+            v.as_object_mut().unwrap().remove(k);
+        }
+        v
+    };
+    assert_eq!(summary(&whole), summary(&killed));
+    std::fs::remove_dir_all(&work).unwrap();
+}

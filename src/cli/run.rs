@@ -29,7 +29,8 @@ pub struct RunCommand {
     #[arg(long, default_value_t = 30.0)]
     pub checkpoint_every_s: f64,
     /// Continue the test saved in DIR.partial/checkpoint.bin (same scene and seed) instead of
-    /// starting over; the result is identical to an uninterrupted run.
+    /// starting over; the result is identical to an uninterrupted run. With no checkpoint yet
+    /// (killed before the first), it starts over.
     #[arg(long)]
     pub resume: bool,
     /// Write a rendered frame every N test steps into DIR/frames (e.g. 500 for a few hundred
@@ -75,7 +76,16 @@ fn cmd_run(path: &Path, dir: &Path, opts: RunOptions, quiet: bool) -> Result<()>
         scene.seed = s;
     }
     let checkpoint_path = Staging::staging_dir(dir).join("checkpoint.bin");
-    let start = if opts.resume {
+    // A run killed before its first checkpoint has nothing to resume: it starts over (a
+    // corrupt or foreign checkpoint is refused, not silently replaced).
+    let resumable = opts.resume && checkpoint_path.exists();
+    if opts.resume && !resumable {
+        eprintln!(
+            "no checkpoint in {} yet (the run stopped before its first one): starting over",
+            checkpoint_path.display()
+        );
+    }
+    let start = if resumable {
         Some(
             checkpoint::load(&checkpoint_path, &scene)
                 .map_err(|e| InputError::Resume(e.to_string()))?,
@@ -84,7 +94,7 @@ fn cmd_run(path: &Path, dir: &Path, opts: RunOptions, quiet: bool) -> Result<()>
         None
     };
     // A fresh run clears what an older one left in DIR.partial; a resumed one keeps its frames.
-    let staging = if opts.resume {
+    let staging = if resumable {
         Staging::reuse(dir)?
     } else {
         Staging::new(dir)?

@@ -1,6 +1,9 @@
 //! Checkpoint files: a running test saved so that `rockdem run --resume` continues it bit for
-//! bit. The file is the postcard encoding of `job::Checkpoint`, written to a temporary name and
-//! renamed, so a kill while saving leaves the previous checkpoint whole.
+//! bit. The file is a header — `MAGIC`, the format `VERSION` (u32, little-endian), the payload's
+//! length (u64) and its FNV-1a 64-bit checksum (u64) — then the postcard encoding of
+//! `job::Checkpoint`. It is written to a temporary name and renamed, so a kill while saving
+//! leaves the previous checkpoint whole; a truncated, corrupted or foreign file is refused by
+//! the header before a byte of it is decoded.
 
 use crate::lab_test::job::Checkpoint;
 use crate::scene::Scene;
@@ -21,13 +24,23 @@ pub enum CheckpointError {
         path: PathBuf,
         source: std::io::Error,
     },
-    #[error("{path} is not a checkpoint of this version: {source}")]
-    Foreign {
-        path: PathBuf,
-        source: postcard::Error,
-    },
+    #[error("{path} is not a rockdem checkpoint of this version: {why}")]
+    Foreign { path: PathBuf, why: String },
     #[error("{path} was saved for a different scene or seed; run without --resume to start over")]
     OtherScene { path: PathBuf },
+}
+
+/// The first bytes of every checkpoint file.
+pub const MAGIC: &[u8; 8] = b"RDEMCKPT";
+/// The checkpoint format; bump it whenever `job::Checkpoint` or anything in it changes shape.
+pub const VERSION: u32 = 1;
+const HEADER: usize = 8 + 4 + 8 + 8;
+
+/// FNV-1a, 64 bits: a cheap checksum that any flipped or lost byte changes.
+fn fnv1a(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| {
+        (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3)
+    })
 }
 
 /// Saves `checkpoint` at `path` (creating its folder), atomically.
@@ -39,7 +52,13 @@ pub fn save(path: &Path, checkpoint: &Checkpoint) -> Result<(), CheckpointError>
     if let Some(dir) = path.parent() {
         std::fs::create_dir_all(dir).map_err(|e| write(dir, e))?;
     }
-    let bytes = postcard::to_allocvec(checkpoint).map_err(CheckpointError::Encode)?;
+    let payload = postcard::to_allocvec(checkpoint).map_err(CheckpointError::Encode)?;
+    let mut bytes = Vec::with_capacity(HEADER + payload.len());
+    bytes.extend_from_slice(MAGIC);
+    bytes.extend_from_slice(&VERSION.to_le_bytes());
+    bytes.extend_from_slice(&(payload.len() as u64).to_le_bytes());
+    bytes.extend_from_slice(&fnv1a(&payload).to_le_bytes());
+    bytes.extend_from_slice(&payload);
     let tmp = path.with_extension("bin.tmp");
     std::fs::write(&tmp, bytes).map_err(|e| write(&tmp, e))?;
     std::fs::rename(&tmp, path).map_err(|e| write(path, e))
@@ -51,11 +70,38 @@ pub fn load(path: &Path, scene: &Scene) -> Result<Checkpoint, CheckpointError> {
         path: path.to_path_buf(),
         source,
     })?;
+    let foreign = |why: String| CheckpointError::Foreign {
+        path: path.to_path_buf(),
+        why,
+    };
+    if bytes.len() < HEADER || &bytes[..MAGIC.len()] != MAGIC {
+        return Err(foreign("no checkpoint header".into()));
+    }
+    let word = |at: usize, n: usize| {
+        let mut b = [0u8; 8];
+        b[..n].copy_from_slice(&bytes[at..at + n]);
+        u64::from_le_bytes(b)
+    };
+    let version = word(MAGIC.len(), 4) as u32;
+    if version != VERSION {
+        return Err(foreign(format!(
+            "format version {version}, this rockdem reads {VERSION}"
+        )));
+    }
+    let len = word(MAGIC.len() + 4, 8) as usize;
+    let sum = word(MAGIC.len() + 12, 8);
+    let payload = &bytes[HEADER..];
+    if payload.len() != len {
+        return Err(foreign(format!(
+            "{} bytes of payload where the header says {len} (truncated?)",
+            payload.len()
+        )));
+    }
+    if fnv1a(payload) != sum {
+        return Err(foreign("its checksum does not match (corrupted)".into()));
+    }
     let cp: Checkpoint =
-        postcard::from_bytes(&bytes).map_err(|source| CheckpointError::Foreign {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        postcard::from_bytes(payload).map_err(|e| foreign(format!("cannot decode it: {e}")))?;
     if &cp.scene != scene {
         return Err(CheckpointError::OtherScene {
             path: path.to_path_buf(),

@@ -274,8 +274,8 @@ fn check_budget(scene: &Scene, test: &LabTest, genesis_s: f64) -> Result<(), Job
     let travel_m = scene.loading.max_axial_strain * test.specimen.height;
     let predicted = travel_m / (velocity * dt) + 0.5 * scene.loading.ramp_steps as f64;
     if predicted > scene.solver.max_steps as f64 {
-        let genesis_rate = model.particles.len() as f64 * test.specimen.genesis_steps as f64
-            / genesis_s.max(1e-9);
+        let genesis_rate =
+            model.particles.len() as f64 * test.specimen.genesis_steps as f64 / genesis_s.max(1e-9);
         let hours = predicted * model.particles.len() as f64 / genesis_rate.max(1.0) / 3600.0;
         return Err(JobError::OverBudget {
             predicted,

@@ -370,17 +370,67 @@ impl Scene {
 /// typo or a unit slip (GPa typed for Pa), refused with the range. Wide on purpose — from soft
 /// rock analogues to the stiffest minerals — so that no real study is turned away.
 pub const RANGES: &[(&str, f64, f64, &str)] = &[
-    ("material.density_kg_m3", 100.0, 3.0e4, "from foams to the densest minerals"),
-    ("material.particle_kn_n_per_m", 1.0e3, 1.0e15, "N/m per disk of unit thickness: soft analogues to diamond"),
-    ("material.kn_over_ks", 0.1, 100.0, "kn/ks of rock models lies between 1 and 10"),
-    ("material.friction", 0.0, 10.0, "μ = 10 is a friction angle of 84°"),
-    ("material.platen_friction", 0.0, 10.0, "μ = 10 is a friction angle of 84°"),
-    ("material.bond_normal_mean_mpa", 0.0, 1.0e5, "100 GPa, beyond any rock"),
-    ("material.bond_shear_mean_mpa", 0.0, 1.0e5, "100 GPa, beyond any rock"),
+    (
+        "material.density_kg_m3",
+        100.0,
+        3.0e4,
+        "from foams to the densest minerals",
+    ),
+    (
+        "material.particle_kn_n_per_m",
+        1.0e3,
+        1.0e15,
+        "N/m per disk of unit thickness: soft analogues to diamond",
+    ),
+    (
+        "material.kn_over_ks",
+        0.1,
+        100.0,
+        "kn/ks of rock models lies between 1 and 10",
+    ),
+    (
+        "material.friction",
+        0.0,
+        10.0,
+        "μ = 10 is a friction angle of 84°",
+    ),
+    (
+        "material.platen_friction",
+        0.0,
+        10.0,
+        "μ = 10 is a friction angle of 84°",
+    ),
+    (
+        "material.bond_normal_mean_mpa",
+        0.0,
+        1.0e5,
+        "100 GPa, beyond any rock",
+    ),
+    (
+        "material.bond_shear_mean_mpa",
+        0.0,
+        1.0e5,
+        "100 GPa, beyond any rock",
+    ),
     ("specimen.isotropic_stress_mpa", 0.0, 1.0e3, "1 GPa"),
-    ("loading.platen_velocity_m_s", 0.0, 1.0e3, "1 km/s, above any laboratory or impact test"),
-    ("loading.jaw_friction", 0.0, 10.0, "μ = 10 is a friction angle of 84°"),
-    ("loading.confining_stress_mpa", 0.0, 2.0e3, "2 GPa, beyond the deepest crust"),
+    (
+        "loading.platen_velocity_m_s",
+        0.0,
+        1.0e3,
+        "1 km/s, above any laboratory or impact test",
+    ),
+    (
+        "loading.jaw_friction",
+        0.0,
+        10.0,
+        "μ = 10 is a friction angle of 84°",
+    ),
+    (
+        "loading.confining_stress_mpa",
+        0.0,
+        2.0e3,
+        "2 GPa, beyond the deepest crust",
+    ),
 ];
 
 impl Scene {
@@ -396,7 +446,10 @@ impl Scene {
             ("material.platen_friction", m.platen_friction),
             ("material.bond_normal_mean_mpa", m.bond_normal_mean_mpa),
             ("material.bond_shear_mean_mpa", m.bond_shear_mean_mpa),
-            ("specimen.isotropic_stress_mpa", self.specimen.isotropic_stress_mpa),
+            (
+                "specimen.isotropic_stress_mpa",
+                self.specimen.isotropic_stress_mpa,
+            ),
             ("loading.platen_velocity_m_s", l.platen_velocity_m_s),
             ("loading.jaw_friction", l.jaw_friction),
             ("loading.confining_stress_mpa", l.confining_stress_mpa),
@@ -418,7 +471,10 @@ impl Scene {
         }
         for (field, k) in [
             ("material.wall_kn_n_per_m", m.wall_kn_n_per_m),
-            ("specimen.genesis_kn_n_per_m", self.specimen.genesis_kn_n_per_m),
+            (
+                "specimen.genesis_kn_n_per_m",
+                self.specimen.genesis_kn_n_per_m,
+            ),
         ] {
             if let Some(k) = k.filter(|k| k.is_finite() && !(1.0e3..=1.0e15).contains(k)) {
                 return Err(SceneError::Invalid {
