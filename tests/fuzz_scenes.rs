@@ -1,0 +1,153 @@
+//! A bounded mutation fuzz of the scene parser and validator (CI runs it on every build): every
+//! number of every shipped scene replaced, one at a time, by hostile values — NaN, infinities,
+//! zero, negatives, huge and tiny magnitudes, integers where floats go and back — and a sample
+//! of random byte edits. Each mutant must be answered, never panic: accepted, or refused with a
+//! located error (a parse error names line and column, an invalid value names its field). The
+//! sweep's field paths are fuzzed the same way through `sweep::with_field`.
+
+use rand::{Rng, SeedableRng};
+use rockdem::scene::{Scene, SceneError};
+use std::path::Path;
+
+const HOSTILE: [&str; 14] = [
+    "NaN", "inf", "-inf", "0", "-0.0", "-1", "1e308", "-1e308", "1e-300", "4294967296",
+    "18446744073709551616", "0.5", "7", "1e6",
+];
+
+fn shipped() -> Vec<(String, String)> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+    let mut out: Vec<(String, String)> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "ron"))
+        .map(|p| {
+            (
+                p.file_name().unwrap().to_string_lossy().into_owned(),
+                std::fs::read_to_string(&p).unwrap(),
+            )
+        })
+        .collect();
+    out.sort();
+    out
+}
+
+/// Byte ranges of the numbers in a RON text (outside comments).
+fn numbers(text: &str) -> Vec<(usize, usize)> {
+    let b = text.as_bytes();
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < b.len() {
+        if b[i] == b'/' && b.get(i + 1) == Some(&b'/') {
+            while i < b.len() && b[i] != b'\n' {
+                i += 1;
+            }
+            continue;
+        }
+        let starts = b[i].is_ascii_digit()
+            && (i == 0 || !(b[i - 1].is_ascii_alphanumeric() || b[i - 1] == b'_'));
+        if starts {
+            let s = if i > 0 && b[i - 1] == b'-' { i - 1 } else { i };
+            let mut e = i;
+            while e < b.len()
+                && (b[e].is_ascii_digit() || matches!(b[e], b'.' | b'e' | b'E' | b'_' | b'-' | b'+'))
+            {
+                e += 1;
+            }
+            out.push((s, e));
+            i = e;
+        } else {
+            i += 1;
+        }
+    }
+    out
+}
+
+/// The mutant must be answered: Ok, or an error that says where.
+fn answer(text: &str, what: &str) -> Result<(), String> {
+    let r = std::panic::catch_unwind(|| Scene::from_ron_str(text, "mutant.ron"));
+    match r {
+        Err(_) => Err(format!("{what}: panicked")),
+        Ok(Ok(_)) => Ok(()),
+        Ok(Err(SceneError::Parse { line, .. })) if line > 0 => Ok(()),
+        Ok(Err(SceneError::Invalid { field, .. })) if !field.is_empty() => Ok(()),
+        Ok(Err(e)) => Err(format!("{what}: unlocated error {e}")),
+    }
+}
+
+#[test]
+fn every_number_of_every_shipped_scene_mutated_is_answered_not_panicked() {
+    let mut failures = Vec::new();
+    let mut cases = 0;
+    for (name, text) in shipped() {
+        for (s, e) in numbers(&text) {
+            for h in HOSTILE {
+                let mutant = format!("{}{}{}", &text[..s], h, &text[e..]);
+                cases += 1;
+                if let Err(f) = answer(&mutant, &format!("{name}: {} → {h}", &text[s..e])) {
+                    failures.push(f);
+                }
+            }
+        }
+    }
+    assert!(cases > 1000, "{cases} cases");
+    assert!(failures.is_empty(), "{} of {cases}:\n{}", failures.len(), failures.join("\n"));
+}
+
+#[test]
+fn random_byte_edits_of_the_shipped_scenes_are_answered_not_panicked() {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(24);
+    let mut failures = Vec::new();
+    let scenes = shipped();
+    for k in 0..3000 {
+        let (name, text) = &scenes[k % scenes.len()];
+        let mut bytes = text.clone().into_bytes();
+        for _ in 0..rng.random_range(1..4) {
+            let at = rng.random_range(0..bytes.len());
+            match rng.random_range(0..3) {
+                0 => bytes[at] = b"(),:.-e0123456789\"[]{}xN"[rng.random_range(0..24)],
+                1 => {
+                    bytes.remove(at);
+                }
+                _ => bytes.insert(at, b"(),:.-e9\""[rng.random_range(0..9)]),
+            }
+        }
+        // Random edits may cut a UTF-8 character: such a file is refused before parsing.
+        if let Ok(mutant) = String::from_utf8(bytes) {
+            if let Err(f) = answer(&mutant, &format!("{name} edit {k}")) {
+                failures.push(f);
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[test]
+fn hostile_sweep_values_and_paths_are_answered_not_panicked() {
+    let base = Scene::from_ron_str("Scene(version: 1)", "base").unwrap();
+    let paths = [
+        "material.friction",
+        "joints.strength_ratio",
+        "joints.layered.angle_deg",
+        "loading.platen_velocity_m_s",
+        "specimen.r_min_m",
+        "solver.max_steps",
+        "nonexistent.field",
+        "material",
+        "",
+        "material.friction.deeper",
+    ];
+    let values = [f64::NAN, f64::INFINITY, -1.0, 0.0, 1e308, 1e-300, 0.5, 4.0e9];
+    for path in paths {
+        for v in values {
+            let r = std::panic::catch_unwind(|| {
+                rockdem::studies::sweep::with_field(&base, path, v, "sweep.ron")
+            });
+            match r {
+                Err(_) => panic!("{path} = {v}: panicked"),
+                Ok(Ok(_)) => {}
+                Ok(Err(SceneError::Invalid { field, .. })) => assert!(!field.is_empty()),
+                Ok(Err(e)) => panic!("{path} = {v}: unlocated {e}"),
+            }
+        }
+    }
+}
