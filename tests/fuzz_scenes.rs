@@ -10,8 +10,20 @@ use rockdem::scene::{Scene, SceneError};
 use std::path::Path;
 
 const HOSTILE: [&str; 14] = [
-    "NaN", "inf", "-inf", "0", "-0.0", "-1", "1e308", "-1e308", "1e-300", "4294967296",
-    "18446744073709551616", "0.5", "7", "1e6",
+    "NaN",
+    "inf",
+    "-inf",
+    "0",
+    "-0.0",
+    "-1",
+    "1e308",
+    "-1e308",
+    "1e-300",
+    "4294967296",
+    "18446744073709551616",
+    "0.5",
+    "7",
+    "1e6",
 ];
 
 fn shipped() -> Vec<(String, String)> {
@@ -49,7 +61,8 @@ fn numbers(text: &str) -> Vec<(usize, usize)> {
             let s = if i > 0 && b[i - 1] == b'-' { i - 1 } else { i };
             let mut e = i;
             while e < b.len()
-                && (b[e].is_ascii_digit() || matches!(b[e], b'.' | b'e' | b'E' | b'_' | b'-' | b'+'))
+                && (b[e].is_ascii_digit()
+                    || matches!(b[e], b'.' | b'e' | b'E' | b'_' | b'-' | b'+'))
             {
                 e += 1;
             }
@@ -90,7 +103,12 @@ fn every_number_of_every_shipped_scene_mutated_is_answered_not_panicked() {
         }
     }
     assert!(cases > 1000, "{cases} cases");
-    assert!(failures.is_empty(), "{} of {cases}:\n{}", failures.len(), failures.join("\n"));
+    assert!(
+        failures.is_empty(),
+        "{} of {cases}:\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
 }
 
 #[test]
@@ -136,7 +154,16 @@ fn hostile_sweep_values_and_paths_are_answered_not_panicked() {
         "",
         "material.friction.deeper",
     ];
-    let values = [f64::NAN, f64::INFINITY, -1.0, 0.0, 1e308, 1e-300, 0.5, 4.0e9];
+    let values = [
+        f64::NAN,
+        f64::INFINITY,
+        -1.0,
+        0.0,
+        1e308,
+        1e-300,
+        0.5,
+        4.0e9,
+    ];
     for path in paths {
         for v in values {
             let r = std::panic::catch_unwind(|| {
