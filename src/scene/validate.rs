@@ -14,7 +14,6 @@ impl Scene {
                 "this build reads scene version 1",
             );
         }
-        self.validate_ranges(file)?;
         let s = &self.specimen;
         positive("specimen.width_m", s.width_m)?;
         positive("specimen.height_m", s.height_m)?;
@@ -136,6 +135,8 @@ impl Scene {
         self.validate_joints(file)?;
         self.validate_dfn(file)?;
         self.validate_effects(file)?;
+        // After the sign checks, so that a negative value hears that it must be positive.
+        self.validate_ranges(file)?;
         if let Some(r) = &self.rev {
             if self.dfn.is_none() {
                 return bad(
