@@ -123,15 +123,13 @@ fn a_disc_caught_on_one_grain_is_loaded_on_to_its_split() {
     );
 }
 
-/// Seed 104057's disc between frictionless platens turns and slips sideways at 3.9 MPa with no
-/// bond broken; held by the jaws' default friction (0.5) it splits at 37.8 MPa with 40 cracks,
-/// as its neighbours do (seeds 104040–104069 frictionless: 28–54 MPa but for this one). Half:
-/// the slip reads a tenth of the split. (Seed 104054 was the slipping disc until the particle
-/// budget took the exact mean disk area, `SpecimenSpec::r_min_for`; its new packing holds.)
+/// Seed 104054's disc between frictionless platens turns and slips sideways at 9.8 MPa with one
+/// bond broken; held by the jaws' default friction (0.5) it splits at 36.7 MPa with 39
+/// cracks, as its neighbours do. Half: the slip reads a quarter of the split.
 #[test]
 fn jaw_friction_keeps_a_disc_from_slipping_out() {
-    let free = programme_disc(104057, 0.0);
-    let held = programme_disc(104057, rockdem::scene::Loading::default().jaw_friction);
+    let free = programme_disc(104054, 0.0);
+    let held = programme_disc(104054, rockdem::scene::Loading::default().jaw_friction);
     eprintln!(
         "frictionless {:.1} MPa, {} cracks; held {:.1} MPa, {} cracks",
         free.results.peak_stress / 1e6,

@@ -230,7 +230,7 @@ pub fn run_from(
         scene.loading.energy_ratio_tolerance,
     );
     let dt = test.specimen.model.dt;
-    let critical_dt = solver.min_critical_timestep();
+    let critical_dt = test.min_critical_dt.min(solver.min_critical_timestep());
     if dt > critical_dt {
         warnings.push(format!(
             "the time step {dt:.3e} s rose above the critical step {critical_dt:.3e} s during the test (more contacts formed); lower solver.timestep_safety"

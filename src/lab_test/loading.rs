@@ -147,6 +147,9 @@ pub struct LabTest {
     /// The stress of the last step, Pa.
     pub stress: f64,
     pub stop: Option<StopReason>,
+    /// The smallest critical time step the solver has seen during the test, s. Kept here, with
+    /// the test, so that a resumed test (a fresh solver) reports the same as an uninterrupted one.
+    pub min_critical_dt: f64,
 }
 
 impl LabTest {
@@ -184,6 +187,7 @@ impl LabTest {
             peak: 0.0,
             stress: 0.0,
             stop: None,
+            min_critical_dt: f64::INFINITY,
         }
     }
 
@@ -227,6 +231,7 @@ impl LabTest {
         }
         solver.step(model);
         self.steps += 1;
+        self.min_critical_dt = self.min_critical_dt.min(solver.min_critical_timestep());
         let s_top = solver
             .wall_load(self.top)
             .stress(model.walls[self.top].normal, area);

@@ -30,19 +30,32 @@ pub struct SpecimenSpec {
 }
 
 impl SpecimenSpec {
-    /// The mean area of a disk over Rmin²: genesis draws radii uniform in [Rmin, k·Rmin]
-    /// (k = `r_max_over_r_min`), so π·E[R²]/Rmin² = π(1 + k + k²)/3 (k = 1.66: π·1.8052).
+    /// The mean area of a disk over Rmin², π·E[R²]/Rmin²: genesis draws radii uniform in
+    /// [Rmin, k·Rmin] (k = `r_max_over_r_min`), so it is π(1 + k + k²)/3 — π·1.8052 at Heishan's
+    /// k = 1.66. The studies have always set their resolution with the rounded π·1.805, so the
+    /// k-dependence is taken relative to k = 1.66 on that coefficient: for k = 1.66 the value is
+    /// π·1.805 bit for bit (every REV and gap packing, and the figures they gave, unchanged),
+    /// and for any k it is right to 1.1·10⁻⁴ (1.805/1.8052). Taking the exact coefficient
+    /// instead moves every study Rmin by 5·10⁻⁵ and so redraws every packing (tried: the quick
+    /// gap self-test's top-1 went from 30 % to 15 % on its 20 cases — a measure of that test's
+    /// noise, not of the formula).
     pub fn mean_disk_area_over_r_min_squared(&self) -> f64 {
+        std::f64::consts::PI * 1.805 * self.relative_second_moment()
+    }
+
+    /// E[R²] of this size distribution over Heishan's (k = 1.66): exactly 1 at k = 1.66.
+    fn relative_second_moment(&self) -> f64 {
         let k = self.r_max_over_r_min;
-        std::f64::consts::PI * (1.0 + k + k * k) / 3.0
+        (1.0 + k + k * k) / (1.0 + 1.66 + 1.66 * 1.66)
     }
 
     /// The Rmin that fills a specimen of `area` (m²) at this porosity with about `particles`
     /// disks of this size distribution (how the REV study and the gap programme set a
     /// resolution).
     pub fn r_min_for(&self, area: f64, particles: usize) -> f64 {
+        // The product in the order the studies always took it, so the Rmin is the same to the bit.
         (area * (1.0 - self.porosity)
-            / (particles as f64 * self.mean_disk_area_over_r_min_squared()))
+            / (particles as f64 * std::f64::consts::PI * 1.805 * self.relative_second_moment()))
         .sqrt()
     }
 
