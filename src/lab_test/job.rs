@@ -48,7 +48,7 @@ pub enum JobError {
     #[error("interrupted at test step {step}")]
     Interrupted { step: u64 },
     /// Refused before the first step: the test would take more steps than allowed.
-    #[error("the test would take about {predicted:.3e} steps (platen travel {travel_m:.3e} m at {velocity:.3e} m/s, time step {dt:.3e} s), more than `solver.max_steps` = {limit}; about {hours:.1} h at this machine's genesis speed. Raise loading.platen_velocity_m_s, lower loading.max_axial_strain, or raise solver.max_steps")]
+    #[error("the test would take about {predicted:.3e} steps (platen travel {travel_m:.3e} m at {velocity:.3e} m/s, time step {dt:.3e} s), more than `solver.max_steps` = {limit}; about {hours:.2} h at this machine's genesis speed. Raise loading.platen_velocity_m_s, lower loading.max_axial_strain, or raise solver.max_steps")]
     OverBudget {
         predicted: f64,
         limit: u64,

@@ -465,8 +465,12 @@ impl Scene {
                 return Err(SceneError::Invalid {
                     file: file.to_string(),
                     field: field.to_string(),
-                    value: format!("{v}"),
-                    message: format!("outside its plausible range [{lo:e}, {hi:e}] ({why})"),
+                    value: readable(v),
+                    message: format!(
+                        "outside its plausible range [{}, {}] ({why})",
+                        readable(lo),
+                        readable(hi)
+                    ),
                 });
             }
         }
@@ -481,12 +485,21 @@ impl Scene {
                 return Err(SceneError::Invalid {
                     file: file.to_string(),
                     field: field.to_string(),
-                    value: format!("{k}"),
+                    value: readable(k),
                     message: "outside its plausible range [1e3, 1e15] N/m".into(),
                 });
             }
         }
         Ok(())
+    }
+}
+
+/// A number as a reader wants it: plain when moderate, in exponent form when huge or tiny.
+fn readable(v: f64) -> String {
+    if v != 0.0 && !(1e-3..1e6).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
     }
 }
 
