@@ -36,9 +36,7 @@ impl SpecimenSpec {
     /// k-dependence is taken relative to k = 1.66 on that coefficient: for k = 1.66 the value is
     /// π·1.805 bit for bit (every REV and gap packing, and the figures they gave, unchanged),
     /// and for any k it is right to 1.1·10⁻⁴ (1.805/1.8052). Taking the exact coefficient
-    /// instead moves every study Rmin by 5·10⁻⁵ and so redraws every packing (tried: the quick
-    /// gap self-test's top-1 went from 30 % to 15 % on its 20 cases — a measure of that test's
-    /// noise, not of the formula).
+    /// instead moves every study Rmin by 5·10⁻⁵ and so redraws every packing (README, "More").
     pub fn mean_disk_area_over_r_min_squared(&self) -> f64 {
         std::f64::consts::PI * 1.805 * self.relative_second_moment()
     }
