@@ -114,16 +114,7 @@ pub fn poisson_in_deviator_band(curve: &[CurveRow], lo: f64, hi: f64) -> Option<
 /// Reads the results off a test record.
 pub fn analyse(record: &TestRecord) -> CompressionResults {
     let curve = &record.curve;
-    let (peak_idx, peak) = curve
-        .iter()
-        .enumerate()
-        .fold((0, f64::NEG_INFINITY), |best, (k, r)| {
-            if r.stress > best.1 {
-                (k, r.stress)
-            } else {
-                best
-            }
-        });
+    let (peak_idx, peak) = peak_of(curve);
     let ucs = peak.max(0.0);
     // An empty curve (a test stopped before its first row) has nothing before the peak.
     let pre = if curve.is_empty() {
@@ -253,21 +244,26 @@ impl CompressionResults {
 /// over the rows at or above a fifth of the peak stress. `analyse` and the GUI's lights both read
 /// them here.
 pub fn quasi_static_checks(curve: &[CurveRow]) -> (f64, f64) {
-    let Some(peak_idx) = peak_index(curve) else {
+    if curve.is_empty() {
         return (0.0, 0.0);
-    };
-    worst_checks(&curve[..=peak_idx], curve[peak_idx].stress.max(0.0))
+    }
+    let (peak_idx, peak) = peak_of(curve);
+    worst_checks(&curve[..=peak_idx], peak.max(0.0))
 }
 
-/// The index of the first row of the largest stress.
-fn peak_index(curve: &[CurveRow]) -> Option<usize> {
-    let mut best: Option<(usize, f64)> = None;
-    for (k, r) in curve.iter().enumerate() {
-        if best.is_none_or(|(_, s)| r.stress > s) {
-            best = Some((k, r.stress));
-        }
-    }
-    best.map(|(k, _)| k)
+/// The first row of the largest stress: its index and the stress (index 0 and −∞ when no row
+/// has a stress above −∞).
+fn peak_of(curve: &[CurveRow]) -> (usize, f64) {
+    curve
+        .iter()
+        .enumerate()
+        .fold((0, f64::NEG_INFINITY), |best, (k, r)| {
+            if r.stress > best.1 {
+                (k, r.stress)
+            } else {
+                best
+            }
+        })
 }
 
 fn worst_checks(pre: &[CurveRow], ucs: f64) -> (f64, f64) {

@@ -432,6 +432,18 @@ pub const RANGES: &[(&str, f64, f64, &str)] = &[
         2.0e3,
         "2 GPa, beyond the deepest crust",
     ),
+    (
+        "material.wall_kn_n_per_m",
+        1.0e3,
+        1.0e15,
+        "N/m per unit thickness, as the particles'",
+    ),
+    (
+        "specimen.genesis_kn_n_per_m",
+        1.0e3,
+        1.0e15,
+        "N/m per unit thickness, as the particles'",
+    ),
 ];
 
 impl Scene {
@@ -440,22 +452,31 @@ impl Scene {
         let m = &self.material;
         let l = &self.loading;
         let values = [
-            ("material.density_kg_m3", m.density_kg_m3),
-            ("material.particle_kn_n_per_m", m.particle_kn_n_per_m),
-            ("material.kn_over_ks", m.kn_over_ks),
-            ("material.friction", m.friction),
-            ("material.platen_friction", m.platen_friction),
-            ("material.bond_normal_mean_mpa", m.bond_normal_mean_mpa),
-            ("material.bond_shear_mean_mpa", m.bond_shear_mean_mpa),
+            ("material.density_kg_m3", Some(m.density_kg_m3)),
+            ("material.particle_kn_n_per_m", Some(m.particle_kn_n_per_m)),
+            ("material.kn_over_ks", Some(m.kn_over_ks)),
+            ("material.friction", Some(m.friction)),
+            ("material.platen_friction", Some(m.platen_friction)),
+            (
+                "material.bond_normal_mean_mpa",
+                Some(m.bond_normal_mean_mpa),
+            ),
+            ("material.bond_shear_mean_mpa", Some(m.bond_shear_mean_mpa)),
             (
                 "specimen.isotropic_stress_mpa",
-                self.specimen.isotropic_stress_mpa,
+                Some(self.specimen.isotropic_stress_mpa),
             ),
-            ("loading.platen_velocity_m_s", l.platen_velocity_m_s),
-            ("loading.jaw_friction", l.jaw_friction),
-            ("loading.confining_stress_mpa", l.confining_stress_mpa),
+            ("loading.platen_velocity_m_s", Some(l.platen_velocity_m_s)),
+            ("loading.jaw_friction", Some(l.jaw_friction)),
+            ("loading.confining_stress_mpa", Some(l.confining_stress_mpa)),
+            ("material.wall_kn_n_per_m", m.wall_kn_n_per_m),
+            (
+                "specimen.genesis_kn_n_per_m",
+                self.specimen.genesis_kn_n_per_m,
+            ),
         ];
         for (field, v) in values {
+            let Some(v) = v else { continue };
             let &(_, lo, hi, why) = RANGES
                 .iter()
                 .find(|r| r.0 == field)
@@ -471,22 +492,6 @@ impl Scene {
                         readable(lo),
                         readable(hi)
                     ),
-                });
-            }
-        }
-        for (field, k) in [
-            ("material.wall_kn_n_per_m", m.wall_kn_n_per_m),
-            (
-                "specimen.genesis_kn_n_per_m",
-                self.specimen.genesis_kn_n_per_m,
-            ),
-        ] {
-            if let Some(k) = k.filter(|k| k.is_finite() && !(1.0e3..=1.0e15).contains(k)) {
-                return Err(SceneError::Invalid {
-                    file: file.to_string(),
-                    field: field.to_string(),
-                    value: readable(k),
-                    message: "outside its plausible range [1e3, 1e15] N/m".into(),
                 });
             }
         }
