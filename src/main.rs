@@ -5,7 +5,7 @@ mod cli;
 
 use clap::{Parser, Subcommand};
 use cli::{bench, calibrate, check, dfn, gap, gui, render, rev, run, sweep};
-use cli::{InputError, PicturesMissing};
+use cli::{InputError, OutputFailed, PicturesMissing};
 use rockdem::lab_test::job::JobError;
 
 #[derive(Parser)]
@@ -21,7 +21,7 @@ rockdem sweep scenes/ks_sweep.ron --out results/ks\n  \
 rockdem run scenes/layered_45.ron --out results/l45 --frames 500\n  \
 rockdem render results/l45 --color-by displacement --out l45.png\n  \
 rockdem dfn scenes/heishan_dfn.ron --out results/dfn\n  \
-rockdem bench --particles 20000\n\nA run interrupted with Ctrl-C saves its test and continues with --resume.\n\nExit status: 0 done, 1 failed, 2 bad input (scene, file, value), 3 results written but pictures missing (no GPU/software driver, or a build without the render feature), 4 the run diverged or recorded no data (the diagnosis in DIR.partial/diagnosis.txt, no results folder), 130 interrupted."
+rockdem bench --particles 20000\n\nA run interrupted with Ctrl-C saves its test and continues with --resume.\n\nExit status: 0 done, 1 failed, 2 bad input (scene, file, value), 3 results written but pictures missing (no GPU/software driver, or a build without the render feature), 4 the run diverged or recorded no data (the diagnosis in DIR.partial/diagnosis.txt, no results folder), 5 the output folder cannot be written (refused before computing, or what was written kept in DIR.partial), 130 interrupted."
 )]
 struct Cli {
     /// Worker threads (default: all cores; also RAYON_NUM_THREADS). Results do not depend on it.
@@ -121,9 +121,10 @@ fn main() {
             Some(InputError::Job(JobError::Diverged { .. } | JobError::NoTestData { .. })) => 4,
             Some(_) => 2,
             None if e.downcast_ref::<PicturesMissing>().is_some() => 3,
+            None if e.downcast_ref::<OutputFailed>().is_some() => 5,
             None => 1,
         };
-        eprintln!("error: {e:#}");
+        eprintln!("error: {}", cli::explain(&e));
         std::process::exit(code);
     }
 }

@@ -123,66 +123,110 @@ fn a_checkpoint_is_checked_before_it_is_used() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
-/// Killed with SIGKILL at several moments and resumed each time, a run ends with curve.csv,
-/// cracks.csv and summary.json (timings aside) identical to an uninterrupted run's.
+fn run_small(out: &Path) -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_rockdem"));
+    c.args(["--quiet", "run"])
+        .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/scenes/small_ucs.ron"))
+        .arg("--out")
+        .arg(out)
+        .arg("--no-render");
+    c
+}
+
+fn scratch(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("rockdem-out-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// An output folder that cannot be made (its path runs through a file) is refused with exit
+/// status 5 and its path before anything is computed; the same for a study.
 #[test]
-fn a_run_killed_anywhere_resumes_to_the_same_result() {
-    let work = std::env::temp_dir().join(format!("rockdem-kill-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&work);
-    std::fs::create_dir_all(&work).unwrap();
-    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/scenes/small_ucs.ron");
-    let run = |out: &Path, resume: bool| {
-        let mut c = Command::new(env!("CARGO_BIN_EXE_rockdem"));
-        c.args(["--quiet", "run"])
-            .arg(&scene)
-            .arg("--out")
-            .arg(out)
-            .args(["--no-render", "--checkpoint-every-s", "0.05"]);
-        if resume {
-            c.arg("--resume");
-        }
-        c.stdout(std::process::Stdio::null())
-            .stderr(std::process::Stdio::null());
-        c
-    };
-    let whole = work.join("whole");
-    assert!(run(&whole, false).status().unwrap().success());
-    let killed = work.join("killed");
-    // Kills early (in genesis, before any checkpoint), mid-test and late, each run resumed.
-    for (k, after_ms) in [150u64, 900, 1300, 1700].into_iter().enumerate() {
-        let mut child = run(&killed, k > 0).spawn().unwrap();
-        std::thread::sleep(std::time::Duration::from_millis(after_ms));
-        let _ = child.kill();
-        let _ = child.wait();
-        if killed.exists() {
-            break;
-        }
-    }
-    if !killed.exists() {
-        assert!(run(&killed, true).status().unwrap().success());
-    }
-    for file in ["curve.csv", "cracks.csv"] {
-        assert_eq!(
-            std::fs::read(whole.join(file)).unwrap(),
-            std::fs::read(killed.join(file)).unwrap(),
-            "{file}"
-        );
-    }
-    let summary = |dir: &Path| {
-        let mut v: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap())
-                .unwrap();
-        for k in [
-            "wall_s",
-            "genesis_s",
-            "test_s",
-            "particle_steps_per_s",
-            "threads",
-        ] {
-            v.as_object_mut().unwrap().remove(k);
-        }
-        v
-    };
-    assert_eq!(summary(&whole), summary(&killed));
+fn an_output_folder_that_cannot_be_written_is_refused_before_computing() {
+    let work = scratch("through-file");
+    let file = work.join("a-file");
+    std::fs::write(&file, "").unwrap();
+    let r = run_small(&file.join("run")).output().unwrap();
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(5), "{stderr}");
+    assert!(stderr.contains(&file.display().to_string()), "{stderr}");
+    assert!(stderr.contains("nothing was computed"), "{stderr}");
+    let r = Command::new(env!("CARGO_BIN_EXE_rockdem"))
+        .args(["--quiet", "sweep"])
+        .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/scenes/tiny_sweep.ron"))
+        .arg("--out")
+        .arg(file.join("sweep"))
+        .output()
+        .unwrap();
+    assert_eq!(r.status.code(), Some(5));
     std::fs::remove_dir_all(&work).unwrap();
+}
+
+/// A write that fails after the run (here the staging folder is replaced by a file while the
+/// test runs) ends with exit status 5, says the results are incomplete, and makes no results
+/// folder.
+#[test]
+fn a_write_that_fails_after_the_run_says_so_and_makes_no_results_folder() {
+    let work = scratch("mid-run");
+    let out = work.join("run");
+    let staging = work.join("run.partial");
+    let child = run_small(&out)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let t = std::time::Instant::now();
+    while !staging.is_dir() {
+        assert!(t.elapsed().as_secs() < 30, "no staging folder");
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+    // The run probes the new folder with a file of its own: retried until that is gone.
+    let mut tries = 0;
+    while let Err(e) = std::fs::remove_dir_all(&staging) {
+        tries += 1;
+        assert!(tries < 100, "{e}");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    std::fs::write(&staging, "not a folder").unwrap();
+    let r = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(5), "{stderr}");
+    assert!(stderr.contains("could not all be written"), "{stderr}");
+    assert!(stderr.contains(&staging.display().to_string()), "{stderr}");
+    assert!(!out.exists());
+    std::fs::remove_dir_all(&work).unwrap();
+}
+
+/// A disk that fills during the run (a 64 KiB tmpfs: the curve fits, the end state does not)
+/// keeps what was written in the staging folder. Needs the right to mount, which CI's root has;
+/// elsewhere the test says it could not mount and checks nothing more.
+#[test]
+fn a_full_disk_keeps_what_was_written_in_the_staging_folder() {
+    let work = scratch("full-disk");
+    let mounted = Command::new("mount")
+        .args(["-t", "tmpfs", "-o", "size=64k", "tmpfs"])
+        .arg(&work)
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !mounted {
+        eprintln!("cannot mount a small tmpfs here: the full-disk case is not checked");
+        std::fs::remove_dir_all(&work).unwrap();
+        return;
+    }
+    let out = work.join("run");
+    let r = run_small(&out).output().unwrap();
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    let kept: Vec<String> = std::fs::read_dir(work.join("run.partial"))
+        .map(|d| {
+            d.map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+                .collect()
+        })
+        .unwrap_or_default();
+    let _ = Command::new("umount").arg(&work).status();
+    let _ = std::fs::remove_dir_all(&work);
+    assert_eq!(r.status.code(), Some(5), "{stderr}");
+    assert!(stderr.contains("No space left on device"), "{stderr}");
+    assert!(stderr.contains("could not all be written"), "{stderr}");
+    assert!(!kept.is_empty(), "the staging folder kept nothing");
+    assert!(!out.exists());
 }

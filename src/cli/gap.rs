@@ -1,7 +1,7 @@
 //! `rockdem gap`: the sim-to-real gap diagnosis, and its blind self-test.
 
 use super::*;
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::Subcommand;
 use indicatif::{ProgressBar, ProgressStyle};
 use rockdem::scene::Scene;
@@ -173,7 +173,7 @@ fn cmd_gap(
     quiet: bool,
 ) -> Result<()> {
     use rockdem::studies::gap::{run_gap, LabData};
-    let data = LabData::read(lab).map_err(|e| InputError::Lab(format!("{e:#}")))?;
+    let data = LabData::read(lab).map_err(|e| InputError::Lab(e.to_string()))?;
     let base = load_scene(scene)?;
     // Calibration (≤ 5 iterations), the library (its configurations and 2 knob runs) and the
     // winner's re-runs (raw and re-calibrated), in programmes.
@@ -183,7 +183,7 @@ fn cmd_gap(
         bar.inc(1);
         bar.set_message(name.to_string());
     };
-    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    prepare_output(dir)?;
     let report = run_gap(&data, lab, &base, dir, options, &progress)?;
     bar.finish_and_clear();
     rockdem::studies::gap::report::write_gap(dir, &report)?;
@@ -223,7 +223,7 @@ fn cmd_gap_selftest(
         bar.inc(1);
         bar.set_message(name.to_string());
     };
-    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    prepare_output(dir)?;
     let report = rockdem::studies::gap::run_selftest(&base, dir, options, plan, &progress)?;
     bar.finish_and_clear();
     rockdem::studies::gap::report::write_selftest(dir, &report)?;

@@ -14,7 +14,7 @@ pub mod rev;
 pub mod run;
 pub mod sweep;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use indicatif::{ProgressBar, ProgressStyle};
 #[cfg(feature = "render")]
 use rockdem::app::render::Offscreen;
@@ -151,10 +151,53 @@ pub enum InputError {
     GapArgs,
 }
 
+/// The output folder cannot be written (a full disk, a read-only mount, a path through a file):
+/// exit status 5. Before the run, nothing was computed; after it, what could be written stays in
+/// the staging folder and no results folder is made.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct OutputFailed(pub String);
+
+impl OutputFailed {
+    pub fn before_run(e: impl std::fmt::Display) -> Self {
+        Self(format!(
+            "{e}\nnothing was computed: free space or choose another --out"
+        ))
+    }
+
+    pub fn after_run(e: impl std::fmt::Display, staging: &Path) -> Self {
+        Self(format!(
+            "{e}\nthe run finished but its results could not all be written: what was written is in {} and no results folder was made; free space or choose another --out and run again",
+            staging.display()
+        ))
+    }
+}
+
+/// Creates a study's output folder and makes sure it can be written, before anything is computed.
+fn prepare_output(dir: &Path) -> Result<(), OutputFailed> {
+    std::fs::create_dir_all(dir)
+        .map_err(|e| OutputFailed::before_run(format!("cannot create {}: {e}", dir.display())))?;
+    output::probe_writable(dir).map_err(OutputFailed::before_run)
+}
+
 /// The results are written but a picture is not (no adapter, or drawing failed): exit status 3.
 #[derive(Debug, thiserror::Error)]
 #[error("{0}\nthe results are written; pictures (failure.png, frames) are missing — re-draw them with `rockdem render` once a driver is installed")]
 pub struct PicturesMissing(pub String);
+
+/// An error and its causes on one line, each said once: a cause that the message already quotes
+/// (a `{source}` in its text) is not repeated.
+pub fn explain(e: &anyhow::Error) -> String {
+    let mut text = e.to_string();
+    for cause in e.chain().skip(1) {
+        let cause = cause.to_string();
+        if !text.contains(&cause) {
+            text.push_str(": ");
+            text.push_str(&cause);
+        }
+    }
+    text
+}
 
 fn load_scene(path: &Path) -> Result<Scene> {
     let text = std::fs::read_to_string(path).map_err(|source| InputError::Read {
@@ -207,7 +250,7 @@ fn run_scenarios(
     quiet: bool,
 ) -> Result<()> {
     use rayon::prelude::*;
-    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    prepare_output(dir)?;
     let complete = |name: &str| dir.join(name).join("summary.json").exists();
     let todo: Vec<_> = jobs.iter().filter(|(n, _)| !complete(n)).collect();
     eprintln!(
@@ -268,7 +311,7 @@ fn run_scenarios(
                         ));
                         None
                     }
-                    Err(e) => Some(format!("{name}: {e:#}")),
+                    Err(e) => Some(format!("{name}: {}", explain(&e))),
                 }
             })
             .collect()

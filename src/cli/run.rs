@@ -95,10 +95,12 @@ fn cmd_run(path: &Path, dir: &Path, opts: RunOptions, quiet: bool) -> Result<()>
     };
     // A fresh run clears what an older one left in DIR.partial; a resumed one keeps its frames.
     let staging = if resumable {
-        Staging::reuse(dir)?
+        Staging::reuse(dir)
     } else {
-        Staging::new(dir)?
-    };
+        Staging::new(dir)
+    }
+    .map_err(OutputFailed::before_run)?;
+    let staging_dir = staging.dir.clone();
     let mut pictures = RunPictures::open(opts.style.clone());
     let t0 = Instant::now();
     let mut bar = RunMonitor::new(quiet, &scene.name);
@@ -152,7 +154,8 @@ fn cmd_run(path: &Path, dir: &Path, opts: RunOptions, quiet: bool) -> Result<()>
     for w in &out.warnings {
         eprintln!("warning: {w}");
     }
-    let written = output::write_run_into(staging, &scene, &out, wall_s)?;
+    let written = output::write_run_into(staging, &scene, &out, wall_s)
+        .map_err(|e| OutputFailed::after_run(e, &staging_dir))?;
     pictures.failure(
         &out.snapshot,
         picture_title(&scene, &out),

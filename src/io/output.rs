@@ -169,6 +169,18 @@ pub fn load_snapshot(path: &Path) -> Result<crate::lab_test::snapshot::Snapshot>
     })
 }
 
+/// Fails unless a few kilobytes can be written into `dir` (a full disk, a read-only mount): so that
+/// a run whose results could not be kept is refused before it computes them.
+pub fn probe_writable(dir: &Path) -> Result<()> {
+    let probe = dir.join(".rockdem-write-probe");
+    std::fs::write(&probe, [0u8; 4096])
+        .and_then(|()| std::fs::remove_file(&probe))
+        .map_err(|e| {
+            let _ = std::fs::remove_file(&probe);
+            FileError::io("write into", dir)(e)
+        })
+}
+
 /// A staging folder that becomes the output folder on `commit`.
 pub struct Staging {
     pub dir: PathBuf,
@@ -182,6 +194,7 @@ impl Staging {
             std::fs::remove_dir_all(&dir).map_err(FileError::io("clear", &dir))?;
         }
         std::fs::create_dir_all(&dir).map_err(FileError::io("create", &dir))?;
+        probe_writable(&dir)?;
         Ok(Self {
             dir,
             target: target.to_path_buf(),
@@ -193,6 +206,7 @@ impl Staging {
     pub fn reuse(target: &Path) -> Result<Self> {
         let fresh = Self::staging_dir(target);
         std::fs::create_dir_all(&fresh).map_err(FileError::io("create", &fresh))?;
+        probe_writable(&fresh)?;
         Ok(Self {
             dir: fresh,
             target: target.to_path_buf(),
