@@ -230,3 +230,26 @@ fn a_full_disk_keeps_what_was_written_in_the_staging_folder() {
     assert!(!kept.is_empty(), "the staging folder kept nothing");
     assert!(!out.exists());
 }
+
+/// Every genesis stage reports how it ended; an undamped genesis never comes to rest, and the
+/// run is told which stages missed their criterion and which field to change. The shipped
+/// small specimen meets every criterion that matters.
+#[test]
+fn genesis_says_which_stage_did_not_converge() {
+    let (good, _) = build(&small(), &mut |_| {});
+    assert_eq!(good.stages.len(), 7, "{:?}", good.stages);
+    assert!(good.unconverged().is_empty(), "{:?}", good.unconverged());
+    let mut undamped = small();
+    undamped.solver.local_damping = 0.0;
+    let (bad, _) = build(&undamped, &mut |_| {});
+    let said = bad.unconverged();
+    assert_eq!(said.len(), 2, "{said:?}");
+    assert!(said[0].contains("expansion 5 of 5") && said[0].contains("solver.local_damping"));
+    assert!(said[1].contains("specimen.isotropic_stress_mpa"));
+    let iso = bad
+        .stages
+        .iter()
+        .find(|s| s.stage == "isotropic stress")
+        .unwrap();
+    assert_eq!(iso.steps, iso.budget, "ran to its budget");
+}

@@ -11,6 +11,7 @@ use crate::lab_test::ae::Crack;
 use crate::lab_test::job::JobOutcome;
 use crate::lab_test::loading::CurveRow;
 use crate::lab_test::pattern::{CrackMark, FailurePattern};
+use crate::lab_test::specimen::StageEnd;
 use crate::scene::{Scene, MPA};
 use serde::{Deserialize, Serialize};
 
@@ -294,6 +295,9 @@ pub struct RunSummary {
     pub height_m: f64,
     pub steps: u64,
     pub genesis_steps: u64,
+    /// How each genesis stage ended (`Specimen::stages`); the ones that matter and missed their
+    /// criterion are also in `warnings`.
+    pub genesis_stages: Vec<GenesisStageSummary>,
     #[serde(deserialize_with = "nan_if_null")]
     pub timestep_s: f64,
     #[serde(deserialize_with = "nan_if_null")]
@@ -314,6 +318,31 @@ pub struct RunSummary {
     #[serde(deserialize_with = "nan_if_null")]
     pub particle_steps_per_s: f64,
     pub threads: usize,
+}
+
+/// One genesis stage in `summary.json`: `StageEnd` with its measure null where it is not a
+/// number (a kinetic / strain energy ratio with no strain energy yet).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct GenesisStageSummary {
+    pub stage: String,
+    pub steps: u64,
+    pub budget: u64,
+    pub converged: bool,
+    pub reached: Option<f64>,
+    pub target: f64,
+}
+
+impl From<&StageEnd> for GenesisStageSummary {
+    fn from(s: &StageEnd) -> Self {
+        Self {
+            stage: s.stage.clone(),
+            steps: s.steps,
+            budget: s.budget,
+            converged: s.converged,
+            reached: s.reached.is_finite().then_some(s.reached),
+            target: s.target,
+        }
+    }
 }
 
 fn nan_if_null<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
@@ -365,6 +394,7 @@ pub fn summary(scene: &Scene, out: &JobOutcome, wall_s: f64) -> RunSummary {
         height_m: out.specimen.height,
         steps: out.record.steps,
         genesis_steps: out.specimen.genesis_steps,
+        genesis_stages: out.specimen.stages.iter().map(Into::into).collect(),
         timestep_s: out.dt,
         critical_timestep_s: out.critical_dt,
         density_scaling: false,

@@ -229,6 +229,7 @@ pub fn run_from(
         scene.loading.platen_balance_tolerance,
         scene.loading.energy_ratio_tolerance,
     );
+    warnings.extend(test.specimen.unconverged());
     let dt = test.specimen.model.dt;
     let critical_dt = test.min_critical_dt.min(solver.min_critical_timestep());
     if dt > critical_dt {

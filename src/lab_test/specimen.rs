@@ -58,6 +58,54 @@ pub struct Specimen {
     pub joint_bonds: usize,
     /// Steps spent in genesis.
     pub genesis_steps: u64,
+    /// How each genesis stage ended, in order: within its step budget or at it.
+    pub stages: Vec<StageEnd>,
+}
+
+impl Specimen {
+    /// The genesis stages whose criterion the test relies on and that missed it, said with the
+    /// scene fields that change them. The first expansion stages stop at their budget by design
+    /// (a loose packing rattles at small radii: only the last stage must come to rest), and the
+    /// settling between the platens stands at σ0, whose strain energy is too small for its ratio
+    /// to say much: both are kept in `stages` and left out here.
+    pub fn unconverged(&self) -> Vec<String> {
+        let last_expansion = format!("expansion {EXPANSION_STAGES} of {EXPANSION_STAGES}");
+        self.stages
+            .iter()
+            .filter(|s| !s.converged)
+            .filter_map(|s| {
+                if s.stage == last_expansion {
+                    Some(format!(
+                        "genesis: {} did not settle within its budget of {} steps (kinetic / strain energy {:.2e}, target {:.0e}), so the isotropic stress was installed on a moving packing; raise solver.local_damping or coarsen the packing (specimen.r_min_m)",
+                        s.stage, s.budget, s.reached, s.target
+                    ))
+                } else if s.stage == ISOTROPIC_STAGE {
+                    Some(format!(
+                        "genesis: the isotropic stress specimen.isotropic_stress_mpa was not reached within {} steps (|σ − σ0| = {:.3} σ0, tolerance {:.2} σ0); the test starts from another stress: raise solver.local_damping if the packing never came to rest, else lower specimen.isotropic_stress_mpa or specimen.porosity",
+                        s.steps, s.reached, s.target
+                    ))
+                } else {
+                    None
+                }
+            })
+            .collect()
+    }
+}
+
+/// How one genesis stage ended. A stage that runs out of its step budget does not stop genesis
+/// (the next stage starts from where it is), but the run says so: see `Specimen::unconverged`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StageEnd {
+    /// "expansion 3 of 5", "isotropic stress", "servo hold".
+    pub stage: String,
+    pub steps: u64,
+    pub budget: u64,
+    /// Whether the stage met its criterion (`reached` ≤ `target`) within its budget.
+    pub converged: bool,
+    /// The stage's measure at its end: kinetic / strain energy for the settling stages, the
+    /// mean-stress error |σ − σ0| / σ0 for the isotropic stress.
+    pub reached: f64,
+    pub target: f64,
 }
 
 /// Where genesis is, for a progress display.
@@ -69,6 +117,7 @@ pub enum GenesisStage {
 }
 
 const EXPANSION_STAGES: usize = 5;
+const ISOTROPIC_STAGE: &str = "isotropic stress";
 const STEPS_PER_STAGE: u64 = 2000;
 const STEPS_PER_STAGE_PER_DIAMETER: f64 = 14.0;
 const EXPANSION_ENERGY_RATIO: f64 = 1e-2;
@@ -157,6 +206,7 @@ pub fn build(scene: &Scene, progress: &mut dyn FnMut(GenesisStage)) -> (Specimen
     let iteration_steps =
         STEPS_PER_RADIUS_ITERATION.max((STEPS_PER_ITERATION_PER_DIAMETER * across) as u64);
 
+    let mut stages = Vec::new();
     for stage in 1..=EXPANSION_STAGES {
         progress(GenesisStage::Expanding {
             stage,
@@ -168,18 +218,24 @@ pub fn build(scene: &Scene, progress: &mut dyn FnMut(GenesisStage)) -> (Specimen
             model.particles.set_radius(i, r * f);
         }
         solver.invalidate();
-        settle(&mut model, &mut solver, EXPANSION_ENERGY_RATIO, stage_steps);
+        stages.push(settle(
+            &mut model,
+            &mut solver,
+            format!("expansion {stage} of {EXPANSION_STAGES}"),
+            EXPANSION_ENERGY_RATIO,
+            stage_steps,
+        ));
     }
 
     let sigma0 = spec.isotropic_stress_mpa * MPA;
-    install_isotropic_stress(
+    stages.push(install_isotropic_stress(
         &mut model,
         &mut solver,
         sigma0,
         r_min,
         iteration_steps,
         progress,
-    );
+    ));
 
     // A Brazilian disc is cut from the square packing: particles whose centres lie outside the
     // inscribed circle go first, then the floaters (so the cut edge is cleaned too).
@@ -344,6 +400,15 @@ pub fn build(scene: &Scene, progress: &mut dyn FnMut(GenesisStage)) -> (Specimen
     for _ in 0..SETTLE_STEPS {
         solver.step(&mut model);
     }
+    let at_rest = model.particles.kinetic_energy() / model.strain_energy();
+    stages.push(StageEnd {
+        stage: "settling between the platens".into(),
+        steps: SETTLE_STEPS,
+        budget: SETTLE_STEPS,
+        converged: at_rest <= SETTLED_ENERGY_RATIO,
+        reached: at_rest,
+        target: SETTLED_ENERGY_RATIO,
+    });
     if seat_platens(&mut model) {
         solver.invalidate();
     }
@@ -363,6 +428,7 @@ pub fn build(scene: &Scene, progress: &mut dyn FnMut(GenesisStage)) -> (Specimen
             bonds,
             joint_bonds: joints_bonded,
             genesis_steps,
+            stages,
         },
         solver,
     )
@@ -443,7 +509,7 @@ pub fn open_microcracks(
 
 /// Brings the packing to the isotropic stress `sigma0` by scaling all radii uniformly with the
 /// walls fixed (Potyondy & Cundall's procedure), then holds it there with the wall servo while the
-/// assembly settles. Returns the steps taken.
+/// assembly settles. Says how the radius iterations ended.
 ///
 /// The radius factor is found by Newton steps on the mean stress σ(f): if every radius is scaled
 /// by f, each touching contact's overlap grows by (Ri + Rj)·Δf ≈ d·Δf, so
@@ -455,20 +521,29 @@ fn install_isotropic_stress(
     r_min: f64,
     iteration_steps: u64,
     progress: &mut dyn FnMut(GenesisStage),
-) {
+) -> StageEnd {
     let t = model.particles.thickness;
     let box_of = box_corners;
     let tolerance = SERVO_TOLERANCE * sigma0.max(1.0);
     let mut last: Option<(f64, f64)> = None; // (cumulative radius factor, mean stress)
     let mut factor = 1.0;
+    let first_step = model.step;
+    let mut error = f64::INFINITY;
     for iteration in 0..RADIUS_ITERATIONS {
         progress(GenesisStage::Servo { step: model.step });
-        settle(model, solver, SETTLED_ENERGY_RATIO, iteration_steps);
+        settle(
+            model,
+            solver,
+            format!("radius iteration {iteration}"),
+            SETTLED_ENERGY_RATIO,
+            iteration_steps,
+        );
         let (lo, hi) = box_of(model);
         let area = (hi.x - lo.x) * (hi.y - lo.y);
         let stress = average_stress(model, lo, hi);
         let mean = 0.5 * (stress.x_axis.x + stress.y_axis.y);
-        if iteration > 0 && (mean - sigma0).abs() <= tolerance {
+        error = (mean - sigma0).abs();
+        if iteration > 0 && error <= tolerance {
             break;
         }
         let mut stiffness = 0.0;
@@ -536,20 +611,44 @@ fn install_isotropic_stress(
     for w in &mut model.walls {
         w.vel = DVec2::ZERO;
     }
+    StageEnd {
+        stage: ISOTROPIC_STAGE.into(),
+        steps: model.step - first_step,
+        budget: RADIUS_ITERATIONS as u64 * iteration_steps + SERVO_HOLD_STEPS,
+        converged: error <= tolerance,
+        reached: error / sigma0.max(1.0),
+        target: tolerance / sigma0.max(1.0),
+    }
 }
 
 /// Cycles until the kinetic energy is below `ratio` × the strain energy (checked every 100 steps,
-/// at least 200 steps), or `max_steps`.
-fn settle(model: &mut Model, solver: &mut Solver, ratio: f64, max_steps: u64) {
+/// at least 200 steps), or `max_steps`; says how it ended.
+fn settle(
+    model: &mut Model,
+    solver: &mut Solver,
+    stage: String,
+    ratio: f64,
+    max_steps: u64,
+) -> StageEnd {
     let mut steps = 0;
+    let energy_ratio = |m: &Model| m.particles.kinetic_energy() / m.strain_energy();
     while steps < max_steps {
         for _ in 0..100 {
             solver.step(model);
         }
         steps += 100;
-        if steps >= 200 && model.particles.kinetic_energy() <= ratio * model.strain_energy() {
+        if steps >= 200 && energy_ratio(model) <= ratio {
             break;
         }
+    }
+    let reached = energy_ratio(model);
+    StageEnd {
+        stage,
+        steps,
+        budget: max_steps,
+        converged: reached <= ratio,
+        reached,
+        target: ratio,
     }
 }
 
