@@ -157,8 +157,26 @@ impl LabRecord {
             ("cd_mpa", self.cd_mpa),
             ("ae_peak_stress_mpa", self.ae_peak_stress_mpa),
         ];
-        // A measured value: positive, or a ratio in (−1, 1) for a Poisson's ratio; its sd positive.
-        let check = |field: &str, m: &Measured, ratio: bool| {
+        let in_range = |field: &str, kind: &str, v: f64| {
+            let &(_, lo, hi, why) = LAB_RANGES
+                .iter()
+                .find(|r| r.0 == kind)
+                .expect("every measured kind is in LAB_RANGES");
+            if (lo..=hi).contains(&v) {
+                Ok(())
+            } else {
+                bad(
+                    field,
+                    format!("{v}"),
+                    &format!("outside the plausible range {lo} to {hi} ({why})"),
+                )
+            }
+        };
+        // A measured value: positive, or a ratio in (−1, 1) for a Poisson's ratio, and within its
+        // plausible range; its sd positive and no larger than a spread the value can have (the
+        // value itself, 0.5 for ν): a wider one is a measurement that says nothing.
+        let check = |field: &str, kind: &str, m: &Measured| {
+            let ratio = kind == "poisson";
             let ok = if ratio {
                 m.value.is_finite() && m.value > -1.0 && m.value < 1.0
             } else {
@@ -172,16 +190,46 @@ impl LabRecord {
                 };
                 return bad(&format!("{field}.value"), format!("{}", m.value), why);
             }
+            in_range(&format!("{field}.value"), kind, m.value)?;
+            let widest = if ratio { 0.5 } else { m.value };
             match m.sd {
                 Some(sd) if !(sd.is_finite() && sd > 0.0) => {
                     bad(&format!("{field}.sd"), format!("{sd}"), "must be positive")
                 }
+                Some(sd) if sd > widest => bad(
+                    &format!("{field}.sd"),
+                    format!("{sd}"),
+                    &format!("a spread wider than {widest} says nothing of the value"),
+                ),
                 _ => Ok(()),
             }
         };
         for (name, m) in scalars {
             if let Some(m) = m {
-                check(name, &m, name == "poisson")?;
+                check(name, name, &m)?;
+            }
+        }
+        // The stages of a UCS test lie below its peak: CI, CD and the AE-rate peak at most the
+        // UCS, the Brazilian strength below it. Means of noisy values may cross by their scatter
+        // (a CD of 0.95 UCS measured 10 % high), so the stages are refused only past 1.5 × UCS,
+        // where the value is a slip, not a scatter; the tensile strength, a tenth of the UCS in
+        // rock, past the UCS itself.
+        let ucs = self.ucs_mpa.map(|m| m.value);
+        let stages = [
+            ("ci_mpa", self.ci_mpa, 1.5),
+            ("cd_mpa", self.cd_mpa, 1.5),
+            ("ae_peak_stress_mpa", self.ae_peak_stress_mpa, 1.5),
+            ("tensile_mpa", self.tensile_mpa, 1.0),
+        ];
+        for (name, m, limit) in stages {
+            if let (Some(m), Some(ucs)) = (m, ucs) {
+                if m.value > limit * ucs {
+                    return bad(
+                        &format!("{name}.value"),
+                        format!("{}", m.value),
+                        &format!("must not exceed {limit} × ucs_mpa ({ucs}): a stage of the test above its peak"),
+                    );
+                }
             }
         }
         for (k, c) in self.confined.iter().enumerate() {
@@ -192,7 +240,12 @@ impl LabRecord {
                     "must be a positive number",
                 );
             }
-            check(&format!("confined[{k}].peak_mpa"), &c.peak_mpa, false)?;
+            in_range(
+                &format!("confined[{k}].sigma3_mpa"),
+                "sigma3_mpa",
+                c.sigma3_mpa,
+            )?;
+            check(&format!("confined[{k}].peak_mpa"), "peak_mpa", &c.peak_mpa)?;
             if !(c.peak_mpa.value.is_finite() && c.peak_mpa.value > c.sigma3_mpa) {
                 return bad(
                     &format!("confined[{k}].peak_mpa.value"),
@@ -201,7 +254,7 @@ impl LabRecord {
                 );
             }
             if let Some(p) = &c.poisson {
-                check(&format!("confined[{k}].poisson"), p, true)?;
+                check(&format!("confined[{k}].poisson"), "poisson", p)?;
             }
         }
         if self.ucs_mpa.is_none() && (self.tensile_mpa.is_some() || !self.confined.is_empty()) {
@@ -232,6 +285,41 @@ impl LabRecord {
         Ok(())
     }
 }
+
+/// The plausible range of each measured value of a record, with its reason: outside it a value
+/// is a unit slip (Pa for MPa, GPa for MPa) or a typo, refused with the range. Wide enough for
+/// every rock from chalk to the strongest basalts and quartzites.
+pub const LAB_RANGES: &[(&str, f64, f64, &str)] = &[
+    (
+        "ucs_mpa",
+        0.01,
+        1000.0,
+        "from soil-like rock to beyond the strongest quartzites (~600 MPa)",
+    ),
+    (
+        "young_gpa",
+        0.001,
+        300.0,
+        "from soft rock to beyond the stiffest (~200 GPa)",
+    ),
+    (
+        "poisson",
+        -1.0,
+        0.5,
+        "isotropic elasticity holds ν in (−1, 0.5]",
+    ),
+    (
+        "tensile_mpa",
+        0.001,
+        100.0,
+        "rocks' tensile strengths lie below ~50 MPa",
+    ),
+    ("ci_mpa", 0.001, 1000.0, "as the UCS"),
+    ("cd_mpa", 0.001, 1000.0, "as the UCS"),
+    ("ae_peak_stress_mpa", 0.001, 1000.0, "as the UCS"),
+    ("sigma3_mpa", 0.0, 2000.0, "2 GPa, beyond the deepest crust"),
+    ("peak_mpa", 0.01, 5000.0, "a confined peak of rock at 2 GPa"),
+];
 
 /// The default standard deviation of an observable, relative to its value (`relative: true`)
 /// or absolute.
@@ -476,6 +564,47 @@ mod tests {
         )
         .unwrap_err();
         assert!(e.to_string().contains("confined[0].peak_mpa.sd"), "{e}");
+    }
+
+    /// Unit slips and disordered stages are refused with the field and the range or the order.
+    #[test]
+    fn implausible_values_are_refused_with_their_range() {
+        let refused = |body: &str| {
+            LabRecord::from_ron_str(&format!("LabRecord(version: 1, {body})"), "lab.ron")
+                .unwrap_err()
+                .to_string()
+        };
+        let e = refused("ucs_mpa: Some((value: 132.3e6))");
+        assert!(
+            e.contains("ucs_mpa.value") && e.contains("0.01 to 1000"),
+            "{e}"
+        );
+        let e = refused("ucs_mpa: Some((value: 132.3)), young_gpa: Some((value: 12.0e9))");
+        assert!(e.contains("young_gpa.value"), "{e}");
+        let e = refused("poisson: Some((value: 0.7))");
+        assert!(
+            e.contains("poisson.value") && e.contains("(−1, 0.5]"),
+            "{e}"
+        );
+        let e = refused("ucs_mpa: Some((value: 100.0)), ci_mpa: Some((value: 160.0))");
+        assert!(
+            e.contains("ci_mpa.value") && e.contains("ucs_mpa (100)"),
+            "{e}"
+        );
+        let e = refused("ucs_mpa: Some((value: 100.0)), tensile_mpa: Some((value: 120.0))");
+        assert!(e.contains("tensile_mpa.value"), "{e}");
+        let e = refused("ucs_mpa: Some((value: 100.0, sd: Some(150.0)))");
+        assert!(e.contains("ucs_mpa.sd"), "{e}");
+        let e = refused(
+            "ucs_mpa: Some((value: 100.0)), confined: [(sigma3_mpa: 1e5, peak_mpa: (value: 2e5))]",
+        );
+        assert!(e.contains("confined[0].sigma3_mpa"), "{e}");
+        // The shipped record and ordinary granite values pass.
+        LabRecord::from_ron_str(
+            "LabRecord(version: 1, ucs_mpa: Some((value: 200.0)), young_gpa: Some((value: 60.0)), poisson: Some((value: 0.25)), tensile_mpa: Some((value: 10.0)), ci_mpa: Some((value: 90.0)), cd_mpa: Some((value: 160.0)), confined: [(sigma3_mpa: 10.0, peak_mpa: (value: 300.0))])",
+            "lab.ron",
+        )
+        .unwrap();
     }
 
     #[test]

@@ -142,13 +142,15 @@ pub fn synthetic_record(
     let measured = |v: Option<f64>| v.map(|value| Measured { value, sd: None });
     let ucs = noisy("ucs_mpa", "ucs_mpa", false);
     let young = noisy("young_gpa", "young_gpa", false);
-    let poisson = noisy("poisson", "poisson", false).map(|v| v.clamp(-0.99, 0.99));
+    // A record's ν is a laboratory's, in the isotropic range (−1, 0.5] (`lab::LAB_RANGES`); a
+    // 2D model's may pass 0.5, which no laboratory would report.
+    let poisson = noisy("poisson", "poisson", false).map(|v| v.clamp(-0.99, 0.5));
     let tensile = noisy("tensile_mpa", "tensile_ratio", true);
     let ci = noisy("ci_mpa", "ci_ratio", true);
     let cd = noisy("cd_mpa", "cd_ratio", true);
     let ae = noisy("ae_peak_stress_mpa", "ae_peak_ratio", true);
     let confined_poisson =
-        noisy("confined_poisson", "confined_poisson", false).map(|v| v.clamp(-0.99, 0.99));
+        noisy("confined_poisson", "confined_poisson", false).map(|v| v.clamp(-0.99, 0.5));
     let mut record = LabRecord {
         version: lab::LAB_VERSION,
         name: "synthetic".into(),
