@@ -5,26 +5,12 @@
 //! located error (a parse error names line and column, an invalid value names its field). The
 //! sweep's field paths are fuzzed the same way through `sweep::with_field`.
 
+mod common;
+
+use common::{answer_scene, numbers, HOSTILE};
 use rand::{Rng, SeedableRng};
 use rockdem::scene::{Scene, SceneError};
 use std::path::Path;
-
-const HOSTILE: [&str; 14] = [
-    "NaN",
-    "inf",
-    "-inf",
-    "0",
-    "-0.0",
-    "-1",
-    "1e308",
-    "-1e308",
-    "1e-300",
-    "4294967296",
-    "18446744073709551616",
-    "0.5",
-    "7",
-    "1e6",
-];
 
 fn shipped() -> Vec<(String, String)> {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
@@ -43,50 +29,6 @@ fn shipped() -> Vec<(String, String)> {
     out
 }
 
-/// Byte ranges of the numbers in a RON text (outside comments).
-fn numbers(text: &str) -> Vec<(usize, usize)> {
-    let b = text.as_bytes();
-    let mut out = Vec::new();
-    let mut i = 0;
-    while i < b.len() {
-        if b[i] == b'/' && b.get(i + 1) == Some(&b'/') {
-            while i < b.len() && b[i] != b'\n' {
-                i += 1;
-            }
-            continue;
-        }
-        let starts = b[i].is_ascii_digit()
-            && (i == 0 || !(b[i - 1].is_ascii_alphanumeric() || b[i - 1] == b'_'));
-        if starts {
-            let s = if i > 0 && b[i - 1] == b'-' { i - 1 } else { i };
-            let mut e = i;
-            while e < b.len()
-                && (b[e].is_ascii_digit()
-                    || matches!(b[e], b'.' | b'e' | b'E' | b'_' | b'-' | b'+'))
-            {
-                e += 1;
-            }
-            out.push((s, e));
-            i = e;
-        } else {
-            i += 1;
-        }
-    }
-    out
-}
-
-/// The mutant must be answered: Ok, or an error that says where.
-fn answer(text: &str, what: &str) -> Result<(), String> {
-    let r = std::panic::catch_unwind(|| Scene::from_ron_str(text, "mutant.ron"));
-    match r {
-        Err(_) => Err(format!("{what}: panicked")),
-        Ok(Ok(_)) => Ok(()),
-        Ok(Err(SceneError::Parse { line, .. })) if line > 0 => Ok(()),
-        Ok(Err(SceneError::Invalid { field, .. })) if !field.is_empty() => Ok(()),
-        Ok(Err(e)) => Err(format!("{what}: unlocated error {e}")),
-    }
-}
-
 #[test]
 fn every_number_of_every_shipped_scene_mutated_is_answered_not_panicked() {
     let mut failures = Vec::new();
@@ -96,7 +38,7 @@ fn every_number_of_every_shipped_scene_mutated_is_answered_not_panicked() {
             for h in HOSTILE {
                 let mutant = format!("{}{}{}", &text[..s], h, &text[e..]);
                 cases += 1;
-                if let Err(f) = answer(&mutant, &format!("{name}: {} → {h}", &text[s..e])) {
+                if let Err(f) = answer_scene(&mutant, &format!("{name}: {} → {h}", &text[s..e])) {
                     failures.push(f);
                 }
             }
@@ -131,7 +73,7 @@ fn random_byte_edits_of_the_shipped_scenes_are_answered_not_panicked() {
         }
         // Random edits may cut a UTF-8 character: such a file is refused before parsing.
         if let Ok(mutant) = String::from_utf8(bytes) {
-            if let Err(f) = answer(&mutant, &format!("{name} edit {k}")) {
+            if let Err(f) = answer_scene(&mutant, &format!("{name} edit {k}")) {
                 failures.push(f);
             }
         }

@@ -25,6 +25,7 @@ pub use rock_mass::{
 };
 pub use specimen::{Material, SolverSpec, SpecimenSpec};
 pub use studies::{ResolutionCheck, RevCriteria, RevSpec, SweepSpec};
+pub use validate::RANGES;
 
 /// The schema version this build reads.
 pub const SCENE_VERSION: u32 = 1;
