@@ -46,7 +46,6 @@
 use crate::dem::bonds::CrackKind;
 use crate::dem::contacts::ContactForce;
 use crate::dem::particles::{perp, Body};
-use glam::DVec2;
 use serde::{Deserialize, Serialize};
 
 /// The most elements one interface may have.
@@ -55,10 +54,35 @@ pub const MAX_ELEMENTS: usize = 4;
 /// The flat-joint law's parameters, SI units, shared by every interface of a specimen.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct FlatJointLaw {
+    /// The disks' thickness t, m (an element's area is its length × t).
+    pub thickness: f64,
     /// Friction coefficient of unbonded elements.
     pub friction: f64,
     /// tan φb of the bonded elements' shear envelope.
     pub tan_bond_friction: f64,
+}
+
+/// How an interface is installed (Potyondy 2012).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Interface {
+    /// Every element bonded.
+    Bonded,
+    /// Unbonded, its faces in contact: compression and friction only.
+    Slit,
+    /// Unbonded and open by the installation gap.
+    Gapped,
+}
+
+/// Where and how interfaces are installed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FlatJointInstall {
+    /// Elements per interface, 1 to `MAX_ELEMENTS`.
+    pub elements: u8,
+    /// λ in R̄ = λ·min(R1, R2).
+    pub radius_multiplier: f64,
+    /// Pairs at most this far apart (surface gap, m) get an interface; gapped interfaces open by
+    /// this much more.
+    pub installation_gap: f64,
 }
 
 /// One element of an interface.
@@ -151,8 +175,8 @@ impl FlatJointContact {
 /// The elements that broke in one step, each with its kind (None: intact or already broken).
 pub type ElementBreaks = [Option<CrackKind>; MAX_ELEMENTS];
 
-/// Advances one flat-jointed contact by one step of length `dt` for disks of thickness
-/// `thickness`: returns the forces and, if elements broke in this step, which and how.
+/// Advances one flat-jointed contact by one step of length `dt`: returns the forces and, if
+/// elements broke in this step, which and how.
 #[inline]
 pub fn flat_joint(
     law: &FlatJointLaw,
@@ -160,7 +184,6 @@ pub fn flat_joint(
     ri: f64,
     bj: &Body,
     rj: f64,
-    thickness: f64,
     c: &mut FlatJointContact,
     dt: f64,
 ) -> (ContactForce, Option<ElementBreaks>) {
@@ -175,15 +198,19 @@ pub fn flat_joint(
     let open_rate = dv.dot(n);
     let spin = bj.spin - bi.spin;
     let slide = (dv.dot(t) - bj.spin * arm_j - bi.spin * arm_i) * dt;
-    let a = c.element_area(thickness);
+    let a = c.element_area(law.thickness);
     let (kn, ks) = (c.kn * a, c.ks * a);
     let (strength_n, strength_s) = (c.tensile_strength * a, c.cohesion * a);
     let mut breaks: ElementBreaks = [None; MAX_ELEMENTS];
     let mut broke = false;
     let (mut fn_sum, mut fs_sum, mut moment) = (0.0, 0.0, 0.0);
-    for e in 0..c.count as usize {
-        let s = c.position(e);
-        let el = &mut c.elements[e];
+    let positions: [f64; MAX_ELEMENTS] = std::array::from_fn(|e| c.position(e));
+    let count = c.count as usize;
+    for ((el, broken), &s) in c.elements[..count]
+        .iter_mut()
+        .zip(&mut breaks)
+        .zip(&positions)
+    {
         el.normal_force -= kn * (open_rate - spin * s) * dt;
         el.shear_force -= ks * slide;
         if el.bonded {
@@ -196,7 +223,7 @@ pub fn flat_joint(
             };
             if kind.is_some() {
                 el.bonded = false;
-                breaks[e] = kind;
+                *broken = kind;
                 broke = true;
             }
         }
@@ -225,6 +252,7 @@ pub fn flat_joint(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use glam::DVec2;
 
     const T: f64 = 1.0;
     const R: f64 = 1e-3;
@@ -234,6 +262,7 @@ mod tests {
 
     fn law() -> FlatJointLaw {
         FlatJointLaw {
+            thickness: T,
             friction: 0.6,
             tan_bond_friction: 0.5,
         }
@@ -282,7 +311,7 @@ mod tests {
         let mut last = ContactForce::default();
         let mut breaks = Vec::new();
         for k in 0..steps {
-            let (f, b) = flat_joint(&law(), &bi, R, &bj, R, T, c, dt);
+            let (f, b) = flat_joint(&law(), &bi, R, &bj, R, c, dt);
             if let Some(b) = b {
                 for (e, kind) in b.iter().enumerate() {
                     if let Some(kind) = kind {
@@ -309,7 +338,7 @@ mod tests {
             bj.vel = DVec2::new(v, 0.0);
             let mut broke_at = None;
             for k in 0..1_000_000 {
-                let (f, b) = flat_joint(&law(), &bi, R, &bj, R, T, &mut c, dt);
+                let (f, b) = flat_joint(&law(), &bi, R, &bj, R, &mut c, dt);
                 if let Some(b) = b {
                     assert!(b[..count as usize]
                         .iter()
@@ -351,9 +380,9 @@ mod tests {
             let mut broke = false;
             let mut after = 0.0;
             for _ in 0..2_000_000 {
-                let (f, b) = flat_joint(&law(), &bi, R, &bj, R, T, &mut c, dt);
-                if b.is_some() {
-                    assert!(b.unwrap()[..2].iter().all(|k| *k == Some(CrackKind::Shear)));
+                let (f, b) = flat_joint(&law(), &bi, R, &bj, R, &mut c, dt);
+                if let Some(b) = b {
+                    assert!(b[..2].iter().all(|k| *k == Some(CrackKind::Shear)));
                     broke = true;
                     after = f.on_j.y.abs();
                     break;

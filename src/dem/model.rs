@@ -7,6 +7,9 @@
 
 use crate::dem::bonds::ContactBond;
 use crate::dem::contacts::{Contact, Geometry, LinearLaw};
+use crate::dem::flat_joint::{
+    Element, FlatJointContact, FlatJointInstall, FlatJointLaw, Interface, MAX_ELEMENTS,
+};
 use crate::dem::joints::{Joint, JointContact, JointLaw};
 use crate::dem::particles::Particles;
 use crate::dem::walls::{Wall, WallRole};
@@ -32,6 +35,10 @@ pub struct Model {
     pub joint_law: Option<JointLaw>,
     /// Contacts across joints, sorted by (i, j); disjoint from `contacts`.
     pub joint_contacts: Vec<JointContact>,
+    /// Flat-jointed contacts of the rock matrix (a flat-joint material), sorted by (i, j);
+    /// disjoint from the other two lists. They follow `flat_law`.
+    pub flat_joints: Vec<FlatJointContact>,
+    pub flat_law: Option<FlatJointLaw>,
     /// Local damping coefficient α.
     pub damping: f64,
     /// Time step, s.
@@ -54,6 +61,8 @@ impl Model {
             joints: Vec::new(),
             joint_law: None,
             joint_contacts: Vec::new(),
+            flat_joints: Vec::new(),
+            flat_law: None,
             damping,
             dt: 0.0,
             step: 0,
@@ -106,6 +115,7 @@ impl Model {
     pub fn bond_count(&self) -> usize {
         self.contacts.iter().filter(|c| c.bond.is_some()).count()
             + self.joint_contacts.iter().filter(|c| c.bonded).count()
+            + self.flat_joints.iter().filter(|c| c.bonded() > 0).count()
     }
 
     /// Contacts that touch or are bonded, per particle, walls included.
@@ -123,6 +133,10 @@ impl Model {
                 count[c.i as usize] += 1;
                 count[c.j as usize] += 1;
             }
+        }
+        for c in self.flat_joints.iter().filter(|c| c.is_active()) {
+            count[c.i as usize] += 1;
+            count[c.j as usize] += 1;
         }
         for (i, c) in count.iter_mut().enumerate() {
             *c += self
@@ -149,6 +163,9 @@ impl Model {
             }
         }
         let p = &self.particles;
+        for c in &self.flat_joints {
+            e += c.strain_energy(p.thickness);
+        }
         for (slot, w) in self.walls.iter().enumerate() {
             for i in 0..p.len() {
                 let overlap = p.radius[i] - w.distance(p.body[i].pos);
@@ -176,6 +193,68 @@ impl Model {
                 installed += 1;
             }
         }
+        installed
+    }
+
+    /// Replaces the linear contact of every pair within `how.installation_gap` of touching by a
+    /// flat-jointed interface (`flat_joint`), its kind and strengths σc, c (Pa) from
+    /// `draw(i, j)`; returns how many interfaces were installed. Each interface has the contact
+    /// stiffness of the linear law (kn·A = law.kn) and starts from the linear contact's normal
+    /// and shear force, shared by its elements. A bonded interface at a small gap is glued where
+    /// it stands (stress-free); a slit one must first close its gap; a gapped one, its gap and
+    /// the installation gap more.
+    pub fn install_flat_joints(
+        &mut self,
+        how: &FlatJointInstall,
+        mut draw: impl FnMut(usize, usize) -> (Interface, f64, f64),
+    ) -> usize {
+        let t = self.particles.thickness;
+        let n = how.elements.clamp(1, MAX_ELEMENTS as u8);
+        let mut kept = Vec::with_capacity(self.contacts.len());
+        let mut flat = Vec::new();
+        for k in 0..self.contacts.len() {
+            let c = self.contacts[k];
+            let Some(g) = self
+                .geometry(k)
+                .filter(|g| -g.overlap <= how.installation_gap)
+            else {
+                kept.push(c);
+                continue;
+            };
+            let (i, j) = (c.i as usize, c.j as usize);
+            let half_length =
+                how.radius_multiplier * self.particles.radius[i].min(self.particles.radius[j]);
+            let area = 2.0 * half_length * t;
+            let (kind, tensile_strength, cohesion) = draw(i, j);
+            let element_kn = self.law.kn / n as f64;
+            let gap = -g.overlap;
+            let start = match kind {
+                Interface::Bonded if gap > 0.0 => 0.0,
+                Interface::Bonded | Interface::Slit => -element_kn * gap,
+                Interface::Gapped => -element_kn * (gap.max(0.0) + how.installation_gap),
+            };
+            let element = Element {
+                normal_force: start,
+                shear_force: c.shear_force / n as f64,
+                bonded: kind == Interface::Bonded,
+            };
+            let mut elements = [Element::default(); MAX_ELEMENTS];
+            elements[..n as usize].fill(element);
+            flat.push(FlatJointContact {
+                i: c.i,
+                j: c.j,
+                half_length,
+                count: n,
+                kn: self.law.kn / area,
+                ks: self.law.ks / area,
+                tensile_strength,
+                cohesion,
+                elements,
+            });
+        }
+        let installed = flat.len();
+        self.contacts = kept;
+        self.flat_joints = flat;
         installed
     }
 

@@ -27,8 +27,10 @@
 
 use crate::dem::bonds::CrackKind;
 use crate::dem::contacts::{linear_contact_bond, Contact, ContactForce, Geometry};
+use crate::dem::flat_joint::{flat_joint, ElementBreaks, FlatJointContact};
 use crate::dem::joints::{joint_between, smooth_joint, JointContact};
 use crate::dem::model::{Model, MAX_WALLS};
+use crate::dem::particles::perp;
 use crate::dem::walls::wall_contact;
 use glam::DVec2;
 use rayon::prelude::*;
@@ -88,6 +90,8 @@ pub struct Solver {
     cracked: Vec<Option<CrackKind>>,
     joint_forces: Vec<ContactForce>,
     joint_cracked: Vec<Option<CrackKind>>,
+    flat_forces: Vec<ContactForce>,
+    flat_cracked: Vec<Option<ElementBreaks>>,
     breaks: Vec<BondBreak>,
     wall_loads: [WallLoad; MAX_WALLS],
     stale: bool,
@@ -125,6 +129,8 @@ impl Solver {
             cracked: Vec::new(),
             joint_forces: Vec::new(),
             joint_cracked: Vec::new(),
+            flat_forces: Vec::new(),
+            flat_cracked: Vec::new(),
             breaks: Vec::new(),
             wall_loads: [WallLoad::default(); MAX_WALLS],
             stale: true,
@@ -248,6 +254,19 @@ impl Solver {
             None => 0,
         };
         self.timing.joints += joints_start.elapsed().as_secs_f64();
+        let flat_broken = match &model.flat_law {
+            Some(flaw) => law_pass(
+                &mut model.flat_joints,
+                &mut self.flat_forces,
+                &mut self.flat_cracked,
+                |c| {
+                    let (i, j) = (c.i as usize, c.j as usize);
+                    let (bi, bj) = (&bodies[i], &bodies[j]);
+                    flat_joint(flaw, bi, radius[i], bj, radius[j], c, dt)
+                },
+            ),
+            None => 0,
+        };
         self.breaks.clear();
         let record = |breaks: &mut Vec<BondBreak>,
                       i: u32,
@@ -284,6 +303,20 @@ impl Solver {
                 }
             }
         }
+        // Each broken element is a crack of its own, at the element on the interface.
+        if flat_broken > 0 {
+            for (k, broke) in self.flat_cracked.iter().enumerate() {
+                let Some(elements) = broke else { continue };
+                let c = &model.flat_joints[k];
+                for (e, kind) in elements.iter().enumerate() {
+                    if let Some(kind) = kind {
+                        record(&mut self.breaks, c.i, c.j, *kind, None);
+                        let b = self.breaks.last_mut().expect("just recorded");
+                        b.point += perp(b.normal) * c.position(e);
+                    }
+                }
+            }
+        }
     }
 
     fn particle_pass(&mut self, model: &mut Model) -> f64 {
@@ -294,6 +327,7 @@ impl Solver {
         let (radius, inv_mass, inv_inertia) = (&p.radius, &p.inv_mass, &p.inv_inertia);
         let forces = &self.forces;
         let joint_forces = &self.joint_forces;
+        let flat_forces = &self.flat_forces;
         let start = &self.adjacency_start;
         let adjacency = &self.adjacency;
         let ref_pos = &self.ref_pos;
@@ -313,10 +347,11 @@ impl Solver {
                     let mut f = DVec2::ZERO;
                     let mut m = 0.0;
                     for &e in &adjacency[start[idx] as usize..start[idx + 1] as usize] {
-                        let cf = if e & 2 == 0 {
-                            &forces[(e >> 2) as usize]
-                        } else {
-                            &joint_forces[(e >> 2) as usize]
+                        let k = (e >> 3) as usize;
+                        let cf = match (e >> 1) & 3 {
+                            0 => &forces[k],
+                            1 => &joint_forces[k],
+                            _ => &flat_forces[k],
                         };
                         if e & 1 == 0 {
                             f -= cf.on_j;
@@ -368,9 +403,10 @@ impl Solver {
     fn rebuild(&mut self, model: &mut Model) {
         let n = model.particles.len();
         let fresh = find_pairs(&model.particles.body, &model.particles.radius, self.skin);
-        let (contacts, joint_contacts) = merge_history(model, &fresh);
+        let (contacts, joint_contacts, flat_joints) = merge_history(model, &fresh);
         model.contacts = contacts;
         model.joint_contacts = joint_contacts;
+        model.flat_joints = flat_joints;
         if model.wall_shear.len() != n {
             model.wall_shear.resize(n, [0.0; MAX_WALLS]);
         }
@@ -385,6 +421,11 @@ impl Solver {
         self.joint_forces.resize(mj, ContactForce::default());
         self.joint_cracked.clear();
         self.joint_cracked.resize(mj, None);
+        let mf = model.flat_joints.len();
+        self.flat_forces.clear();
+        self.flat_forces.resize(mf, ContactForce::default());
+        self.flat_cracked.clear();
+        self.flat_cracked.resize(mf, None);
         self.ref_pos.clear();
         self.ref_pos
             .extend(model.particles.body.iter().map(|b| b.pos));
@@ -404,8 +445,9 @@ impl Solver {
         self.rebuilds += 1;
     }
 
-    /// The CSR list of each particle's contacts: entry = index << 2 | list << 1 | side, list 0 for
-    /// grain contacts and 1 for joint contacts, side 0 when the particle is the contact's i.
+    /// The CSR list of each particle's contacts: entry = index << 3 | list << 1 | side, list 0 for
+    /// grain contacts, 1 for joint contacts and 2 for flat joints, side 0 when the particle is the
+    /// contact's i.
     fn build_adjacency(&mut self, n: usize, model: &Model) {
         let pairs = || {
             let plain = model
@@ -418,7 +460,12 @@ impl Solver {
                 .iter()
                 .enumerate()
                 .map(|(k, c)| (k as u32, 2u32, c.i, c.j));
-            plain.chain(joint)
+            let flat = model
+                .flat_joints
+                .iter()
+                .enumerate()
+                .map(|(k, c)| (k as u32, 4u32, c.i, c.j));
+            plain.chain(joint).chain(flat)
         };
         let mut count = vec![0u32; n + 1];
         for (_, _, i, j) in pairs() {
@@ -433,9 +480,9 @@ impl Solver {
         self.adjacency.resize(count[n] as usize, 0);
         for (k, list, i, j) in pairs() {
             let (i, j) = (i as usize, j as usize);
-            self.adjacency[fill[i] as usize] = (k << 2) | list;
+            self.adjacency[fill[i] as usize] = (k << 3) | list;
             fill[i] += 1;
-            self.adjacency[fill[j] as usize] = (k << 2) | list | 1;
+            self.adjacency[fill[j] as usize] = (k << 3) | list | 1;
             fill[j] += 1;
         }
         self.adjacency_start = count;
@@ -444,11 +491,11 @@ impl Solver {
 
 /// Runs one contact law over a contact list in parallel chunks, each contact writing only its
 /// own force and crack slots; returns how many bonds broke.
-fn law_pass<C: Send>(
+fn law_pass<C: Send, K: Send>(
     contacts: &mut [C],
     forces: &mut [ContactForce],
-    cracked: &mut [Option<CrackKind>],
-    law: impl Fn(&mut C) -> (ContactForce, Option<CrackKind>) + Sync,
+    cracked: &mut [Option<K>],
+    law: impl Fn(&mut C) -> (ContactForce, Option<K>) + Sync,
 ) -> usize {
     contacts
         .par_chunks_mut(CONTACT_CHUNK)
@@ -459,8 +506,8 @@ fn law_pass<C: Send>(
             for ((c, f), k) in contacts.iter_mut().zip(forces).zip(cracked) {
                 let (force, crack) = law(c);
                 *f = force;
-                *k = crack;
                 broken += crack.is_some() as usize;
+                *k = crack;
             }
             broken
         })
@@ -549,9 +596,15 @@ pub fn find_pairs(
 /// The new candidate lists (grain contacts, joint contacts) with the history of the old ones
 /// carried over. A pair keeps the list it was in; a new pair goes to the joint list when a joint
 /// crosses its centre line. Bonded pairs that are no longer candidates are kept.
-fn merge_history(model: &Model, fresh: &[(u32, u32)]) -> (Vec<Contact>, Vec<JointContact>) {
+fn merge_history(
+    model: &Model,
+    fresh: &[(u32, u32)],
+) -> (Vec<Contact>, Vec<JointContact>, Vec<FlatJointContact>) {
     let old = &model.contacts;
     let old_joint = &model.joint_contacts;
+    let old_flat = &model.flat_joints;
+    let mut flat = Vec::with_capacity(old_flat.len());
+    let mut f = 0;
     let mut plain = Vec::with_capacity(fresh.len() + 16);
     let mut joint = Vec::with_capacity(old_joint.len() + 16);
     let (mut a, mut b) = (0, 0);
@@ -589,7 +642,16 @@ fn merge_history(model: &Model, fresh: &[(u32, u32)]) -> (Vec<Contact>, Vec<Join
             }
             b += 1;
         }
-        if a < old.len() && (old[a].i, old[a].j) == key {
+        while f < old_flat.len() && (old_flat[f].i, old_flat[f].j) < key {
+            if old_flat[f].bonded() > 0 {
+                flat.push(old_flat[f]);
+            }
+            f += 1;
+        }
+        if f < old_flat.len() && (old_flat[f].i, old_flat[f].j) == key {
+            flat.push(old_flat[f]);
+            f += 1;
+        } else if a < old.len() && (old[a].i, old[a].j) == key {
             plain.push(old[a]);
             a += 1;
         } else if b < old_joint.len() && (old_joint[b].i, old_joint[b].j) == key {
@@ -603,7 +665,8 @@ fn merge_history(model: &Model, fresh: &[(u32, u32)]) -> (Vec<Contact>, Vec<Join
     }
     plain.extend(old[a..].iter().filter(|c| c.bond.is_some()));
     joint.extend(old_joint[b..].iter().filter(|c| c.bonded));
-    (plain, joint)
+    flat.extend(old_flat[f..].iter().filter(|c| c.bonded() > 0));
+    (plain, joint, flat)
 }
 
 /// The critical time step of the current contact network, s.
@@ -635,6 +698,18 @@ pub fn critical_timestep(model: &Model) -> f64 {
             k_rot[i] += jl.ks * c.area * p.radius[i] * p.radius[i];
             k_rot[j] += jl.ks * c.area * p.radius[j] * p.radius[j];
         }
+    }
+    // A flat joint: the whole interface's stiffness in translation, and in rotation its shear
+    // at the arms plus the bending stiffness kn·t·(2R̄)³/12 of the interface.
+    for c in &model.flat_joints {
+        let (i, j) = (c.i as usize, c.j as usize);
+        let area = 2.0 * c.half_length * p.thickness;
+        let k = c.kn.max(c.ks) * area;
+        let bending = c.kn * p.thickness * (2.0 * c.half_length).powi(3) / 12.0;
+        k_tran[i] += k;
+        k_tran[j] += k;
+        k_rot[i] += c.ks * area * p.radius[i] * p.radius[i] + bending;
+        k_rot[j] += c.ks * area * p.radius[j] * p.radius[j] + bending;
     }
     for w in &model.walls {
         let kw = w.law.kn.max(w.law.ks);
@@ -684,7 +759,7 @@ mod tests {
         });
         let c = Contact::new(2, 3);
         model.contacts = vec![a, b, c];
-        let (merged, joints) = merge_history(&model, &[(0, 1), (1, 2)]);
+        let (merged, joints, _) = merge_history(&model, &[(0, 1), (1, 2)]);
         assert!(joints.is_empty());
         assert_eq!(merged.len(), 3);
         assert_eq!(merged[0].shear_force, 3.0);

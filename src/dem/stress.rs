@@ -56,6 +56,30 @@ pub fn average_stress(model: &Model, lo: DVec2, hi: DVec2) -> DMat2 {
             add(-g.normal * g.arm_j, on_j);
         }
     }
+    for c in &model.flat_joints {
+        let (fn_, fs, moment) = c.transmitted();
+        if fn_ == 0.0 && fs == 0.0 && moment == 0.0 {
+            continue;
+        }
+        let (i, j) = (c.i as usize, c.j as usize);
+        let Some(g) = crate::dem::contacts::Geometry::of(
+            p.body[i].pos,
+            p.radius[i],
+            p.body[j].pos,
+            p.radius[j],
+        ) else {
+            continue;
+        };
+        // The resultant at the contact point: the couple of the element forces carries no net
+        // force, and the average counts forces.
+        let on_j = g.normal * fn_ + crate::dem::particles::perp(g.normal) * fs;
+        if inside(i) {
+            add(g.normal * g.arm_i, -on_j);
+        }
+        if inside(j) {
+            add(-g.normal * g.arm_j, on_j);
+        }
+    }
     for (slot, w) in model.walls.iter().enumerate() {
         for i in 0..p.len() {
             let d = w.distance(p.body[i].pos);

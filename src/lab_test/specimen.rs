@@ -23,6 +23,7 @@
 
 use crate::dem::bonds::{bond_section, ContactBond, StrengthDistribution};
 use crate::dem::contacts::{series, LinearLaw};
+use crate::dem::flat_joint::{FlatJointInstall, FlatJointLaw, Interface};
 use crate::dem::joints::{layered, JointLaw};
 use crate::dem::model::{Model, MAX_WALLS};
 use crate::dem::particles::Particles;
@@ -30,7 +31,7 @@ use crate::dem::servo::hold_walls;
 use crate::dem::solver::{Solver, TimeStep};
 use crate::dem::stress::average_stress;
 use crate::dem::walls::{Servo, Wall, WallRole};
-use crate::scene::{JointsSpec, Material, Scene, TestKind, MPA};
+use crate::scene::{FlatJointSpec, JointsSpec, Material, Scene, TestKind, MPA};
 use glam::DVec2;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -304,13 +305,18 @@ pub fn build(scene: &Scene, progress: &mut dyn FnMut(GenesisStage)) -> (Specimen
     let shear = distribution(mat.bond_shear_mean_mpa, mat.bond_shear_sd_mpa);
     let thickness = spec.thickness_m;
     let radius = model.particles.radius.clone();
-    let mut bonds = model.bond_touching_pairs(|i, j| {
-        let section = bond_section(radius[i], radius[j], thickness);
-        ContactBond {
-            normal_strength_n: normal.sample(&mut rng) * section,
-            shear_strength_n: shear.sample(&mut rng) * section,
-        }
-    });
+    // A flat-joint material gets its interfaces once the material's stiffness is in (below).
+    let mut bonds = if mat.flat_joint.is_some() {
+        0
+    } else {
+        model.bond_touching_pairs(|i, j| {
+            let section = bond_section(radius[i], radius[j], thickness);
+            ContactBond {
+                normal_strength_n: normal.sample(&mut rng) * section,
+                shear_strength_n: shear.sample(&mut rng) * section,
+            }
+        })
+    };
     // The effects draw from streams of their own, so switching one on leaves the packing and
     // every other bond's strength as they were.
     if let Some(c) = &scene.effects.clusters {
@@ -355,6 +361,9 @@ pub fn build(scene: &Scene, progress: &mut dyn FnMut(GenesisStage)) -> (Specimen
             mat.friction,
         )
     };
+    if let Some(fj) = &mat.flat_joint {
+        bonds = install_flat_joints(&mut model, fj, mat.friction, r_min, &mut rng);
+    }
     for wall in &mut model.walls {
         wall.law = wall_law_of(1.0);
     }
@@ -619,6 +628,42 @@ fn install_isotropic_stress(
         reached: error / sigma0.max(1.0),
         target: tolerance / sigma0.max(1.0),
     }
+}
+
+/// Makes every contact within the installation gap a flat-jointed interface, bonded, slit or
+/// gapped at random in the scene's fractions, strengths drawn per interface; returns the bonded
+/// ones.
+fn install_flat_joints(
+    model: &mut Model,
+    fj: &FlatJointSpec,
+    friction: f64,
+    r_min: f64,
+    rng: &mut ChaCha8Rng,
+) -> usize {
+    let tensile = StrengthDistribution::new(fj.tensile_mean_mpa * MPA, fj.tensile_sd_mpa * MPA);
+    let cohesion = StrengthDistribution::new(fj.cohesion_mean_mpa * MPA, fj.cohesion_sd_mpa * MPA);
+    let how = FlatJointInstall {
+        elements: fj.elements,
+        radius_multiplier: fj.radius_multiplier,
+        installation_gap: fj.installation_gap_over_r_min * r_min,
+    };
+    model.install_flat_joints(&how, |_, _| {
+        let u: f64 = rng.random();
+        let kind = if u < fj.slit_fraction {
+            Interface::Slit
+        } else if u < fj.slit_fraction + fj.gapped_fraction {
+            Interface::Gapped
+        } else {
+            Interface::Bonded
+        };
+        (kind, tensile.sample(rng), cohesion.sample(rng))
+    });
+    model.flat_law = Some(FlatJointLaw {
+        thickness: model.particles.thickness,
+        friction,
+        tan_bond_friction: fj.bond_friction_deg.to_radians().tan(),
+    });
+    model.flat_joints.iter().filter(|c| c.bonded() > 0).count()
 }
 
 /// Cycles until the kinetic energy is below `ratio` × the strain energy (checked every 100 steps,

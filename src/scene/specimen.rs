@@ -106,6 +106,55 @@ pub struct Material {
     pub wall_kn_n_per_m: Option<f64>,
     /// Friction coefficient between particles and platens. Default 0.0 (frictionless platens).
     pub platen_friction: f64,
+    /// The flat-joint model instead of contact bonds (`dem::flat_joint`, Potyondy 2012): every
+    /// contact of the packing becomes a flat interface of elements; the `bond_*` fields are then
+    /// unused, the stiffness and `friction` are the interfaces'. Default None (contact bonds).
+    pub flat_joint: Option<FlatJointSpec>,
+}
+
+/// The flat-joint material (`material.flat_joint`). Every field has a default.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct FlatJointSpec {
+    /// Elements per interface N, 1 to 4. Default 2 (the fewest that carry a bending moment,
+    /// as in Potyondy 2012's 2D material).
+    pub elements: u8,
+    /// λ: the interface's half-length is λ·min(R1, R2), in (0, 1]. Default 1.
+    pub radius_multiplier: f64,
+    /// Tensile strength σc of bonded elements, mean and standard deviation, MPa. Default 100, 25.
+    pub tensile_mean_mpa: f64,
+    pub tensile_sd_mpa: f64,
+    /// Cohesion c of bonded elements, mean and standard deviation, MPa. Default 131.5, 30.
+    pub cohesion_mean_mpa: f64,
+    pub cohesion_sd_mpa: f64,
+    /// Bond friction angle φb of the shear envelope c + σ·tan φb, degrees, in [0, 89].
+    /// Default 0.
+    pub bond_friction_deg: f64,
+    /// Fractions of the interfaces installed slit (unbonded, touching) and gapped (unbonded, open
+    /// by the installation gap); the rest are bonded. Each in [0, 1], their sum at most 1.
+    /// Default 0, 0.
+    pub slit_fraction: f64,
+    pub gapped_fraction: f64,
+    /// The installation gap g_i as a multiple of Rmin: pairs at most this far apart get an
+    /// interface, and gapped ones open by it. In [0, 1]. Default 0 (touching pairs only).
+    pub installation_gap_over_r_min: f64,
+}
+
+impl Default for FlatJointSpec {
+    fn default() -> Self {
+        Self {
+            elements: 2,
+            radius_multiplier: 1.0,
+            tensile_mean_mpa: 100.0,
+            tensile_sd_mpa: 25.0,
+            cohesion_mean_mpa: 131.5,
+            cohesion_sd_mpa: 30.0,
+            bond_friction_deg: 0.0,
+            slit_fraction: 0.0,
+            gapped_fraction: 0.0,
+            installation_gap_over_r_min: 0.0,
+        }
+    }
 }
 
 impl Default for Material {
@@ -121,6 +170,7 @@ impl Default for Material {
             bond_shear_sd_mpa: 30.0,
             wall_kn_n_per_m: None,
             platen_friction: 0.0,
+            flat_joint: None,
         }
     }
 }

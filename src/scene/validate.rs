@@ -133,6 +133,7 @@ impl Scene {
             );
         }
         self.validate_joints(file)?;
+        self.validate_flat_joint(file)?;
         self.validate_dfn(file)?;
         self.validate_effects(file)?;
         // After the sign checks, so that a negative value hears that it must be positive.
@@ -266,6 +267,70 @@ impl Scene {
                     "must be in (0, 2] (the moment arm μr·R̄ is a fraction of the contact's radius)",
                 );
             }
+        }
+        Ok(())
+    }
+
+    fn validate_flat_joint(&self, file: &str) -> Result<(), SceneError> {
+        let Some(f) = &self.material.flat_joint else {
+            return Ok(());
+        };
+        let (positive, non_negative, bad) = checks(file);
+        let field = |name: &str| format!("material.flat_joint.{name}");
+        if !(1..=crate::dem::flat_joint::MAX_ELEMENTS as u8).contains(&f.elements) {
+            return bad(
+                &field("elements"),
+                f.elements.to_string(),
+                "must be 1 to 4 elements per interface",
+            );
+        }
+        if !(f.radius_multiplier > 0.0 && f.radius_multiplier <= 1.0) {
+            return bad(
+                &field("radius_multiplier"),
+                format!("{}", f.radius_multiplier),
+                "must lie in (0, 1]",
+            );
+        }
+        positive(&field("tensile_mean_mpa"), f.tensile_mean_mpa)?;
+        non_negative(&field("tensile_sd_mpa"), f.tensile_sd_mpa)?;
+        positive(&field("cohesion_mean_mpa"), f.cohesion_mean_mpa)?;
+        non_negative(&field("cohesion_sd_mpa"), f.cohesion_sd_mpa)?;
+        for (name, v) in [
+            ("tensile_mean_mpa", f.tensile_mean_mpa),
+            ("tensile_sd_mpa", f.tensile_sd_mpa),
+            ("cohesion_mean_mpa", f.cohesion_mean_mpa),
+            ("cohesion_sd_mpa", f.cohesion_sd_mpa),
+        ] {
+            if v > 1.0e5 {
+                return bad(
+                    &field(name),
+                    readable(v),
+                    "outside its plausible range [0, 1e5] (100 GPa, beyond any rock)",
+                );
+            }
+        }
+        if !(0.0..=89.0).contains(&f.bond_friction_deg) {
+            return bad(
+                &field("bond_friction_deg"),
+                format!("{}", f.bond_friction_deg),
+                "must lie in [0, 89]",
+            );
+        }
+        for (name, v) in [
+            ("slit_fraction", f.slit_fraction),
+            ("gapped_fraction", f.gapped_fraction),
+            ("installation_gap_over_r_min", f.installation_gap_over_r_min),
+        ] {
+            if !(0.0..=1.0).contains(&v) {
+                return bad(&field(name), format!("{v}"), "must lie in [0, 1]");
+            }
+        }
+        if f.slit_fraction + f.gapped_fraction > 1.0 {
+            return bad(
+                &field("gapped_fraction"),
+                format!("{}", f.gapped_fraction),
+                "slit_fraction + gapped_fraction must be at most 1",
+            );
         }
         Ok(())
     }
@@ -444,6 +509,48 @@ pub const RANGES: &[(&str, f64, f64, &str)] = &[
         1.0e15,
         "N/m per unit thickness, as the particles'",
     ),
+    (
+        "material.bond_normal_sd_mpa",
+        0.0,
+        1.0e5,
+        "as the mean strengths",
+    ),
+    (
+        "material.bond_shear_sd_mpa",
+        0.0,
+        1.0e5,
+        "as the mean strengths",
+    ),
+    (
+        "joints.normal_stiffness_pa_per_m",
+        1.0e3,
+        1.0e20,
+        "Pa/m: from soft infill to a joint stiffer than the rock's contacts",
+    ),
+    (
+        "joints.shear_stiffness_pa_per_m",
+        1.0e3,
+        1.0e20,
+        "Pa/m: from soft infill to a joint stiffer than the rock's contacts",
+    ),
+    (
+        "joints.friction",
+        0.0,
+        10.0,
+        "μ = 10 is a friction angle of 84°",
+    ),
+    (
+        "joints.normal_strength_mpa",
+        0.0,
+        1.0e5,
+        "100 GPa, beyond any rock",
+    ),
+    (
+        "joints.shear_strength_mpa",
+        0.0,
+        1.0e5,
+        "100 GPa, beyond any rock",
+    ),
 ];
 
 impl Scene {
@@ -462,6 +569,25 @@ impl Scene {
                 Some(m.bond_normal_mean_mpa),
             ),
             ("material.bond_shear_mean_mpa", Some(m.bond_shear_mean_mpa)),
+            ("material.bond_normal_sd_mpa", Some(m.bond_normal_sd_mpa)),
+            ("material.bond_shear_sd_mpa", Some(m.bond_shear_sd_mpa)),
+            (
+                "joints.normal_stiffness_pa_per_m",
+                Some(self.joints.normal_stiffness_pa_per_m),
+            ),
+            (
+                "joints.shear_stiffness_pa_per_m",
+                Some(self.joints.shear_stiffness_pa_per_m),
+            ),
+            ("joints.friction", Some(self.joints.friction)),
+            (
+                "joints.normal_strength_mpa",
+                Some(self.joints.normal_strength_mpa),
+            ),
+            (
+                "joints.shear_strength_mpa",
+                Some(self.joints.shear_strength_mpa),
+            ),
             (
                 "specimen.isotropic_stress_mpa",
                 Some(self.specimen.isotropic_stress_mpa),
