@@ -20,6 +20,10 @@ pub struct BenchCommand {
     /// e.g. 0.0005 makes a third of the contacts joint contacts.
     #[arg(long)]
     pub joint_spacing: Option<f64>,
+    /// A flat-jointed material (`material.flat_joint` at its defaults) instead of contact
+    /// bonds, to time flat-jointed interfaces against contact bonds.
+    #[arg(long)]
+    pub flat_joint: bool,
     /// Time the renderer instead: frames of a synthetic bonded packing of --particles disks
     /// with 5 % of its bonds broken, at --size pixels, on the machine's adapter.
     #[arg(long)]
@@ -46,7 +50,12 @@ impl BenchCommand {
             #[cfg(not(feature = "render"))]
             anyhow::bail!(super::pictures::NO_RENDER)
         } else {
-            cmd_bench(self.particles, self.steps, self.joint_spacing)
+            cmd_bench(
+                self.particles,
+                self.steps,
+                self.joint_spacing,
+                self.flat_joint,
+            )
         }
     }
 }
@@ -201,7 +210,7 @@ fn cmd_bench_render(particles: usize, size: u32, frames: usize) -> Result<()> {
 
 fn cmd_bench_live(particles: usize, seconds: f64) -> Result<()> {
     use rockdem::app::live::{Event, LiveRun, Request};
-    let scene = bench_scene(particles, None)?;
+    let scene = bench_scene(particles, None, false)?;
     let run = LiveRun::start(scene);
     loop {
         match run.next_event(Duration::from_secs(600)) {
@@ -239,7 +248,7 @@ fn cmd_bench_live(particles: usize, seconds: f64) -> Result<()> {
 }
 
 /// The benchmark's specimen: Heishan material, 1:2 tall, about `particles` disks.
-fn bench_scene(particles: usize, joint_spacing: Option<f64>) -> Result<Scene> {
+fn bench_scene(particles: usize, joint_spacing: Option<f64>, flat_joint: bool) -> Result<Scene> {
     let mut scene = Scene::from_ron_str("Scene(version: 1, name: \"bench\")", "bench")?;
     // Width:height 1:2: the area that holds `particles` disks at the scene's Rmin and porosity.
     let sp = &scene.specimen;
@@ -256,11 +265,19 @@ fn bench_scene(particles: usize, joint_spacing: Option<f64>) -> Result<Scene> {
         // Bonded joints as strong as the rock, so that they carry load like the matrix.
         scene.joints.strength_ratio = Some(1.0);
     }
+    if flat_joint {
+        scene.material.flat_joint = Some(Default::default());
+    }
     Ok(scene)
 }
 
-fn cmd_bench(particles: usize, steps: u64, joint_spacing: Option<f64>) -> Result<()> {
-    let scene = bench_scene(particles, joint_spacing)?;
+fn cmd_bench(
+    particles: usize,
+    steps: u64,
+    joint_spacing: Option<f64>,
+    flat_joint: bool,
+) -> Result<()> {
+    let scene = bench_scene(particles, joint_spacing, flat_joint)?;
     eprintln!(
         "building a {:.1} × {:.1} mm specimen of ~{particles} particles …",
         scene.specimen.width_m * 1e3,
@@ -304,9 +321,12 @@ fn cmd_bench(particles: usize, steps: u64, joint_spacing: Option<f64>) -> Result
         }
     };
     let joint_s = t.joints - times0.joints;
-    let plain_s = t.contacts - times0.contacts - joint_s;
+    let flat_s = t.flat - times0.flat;
+    let plain_s = t.contacts - times0.contacts - joint_s - flat_s;
+    let flat = model.flat_joints.len();
+    let flat_active = model.flat_joints.iter().filter(|c| c.is_active()).count();
     println!(
-        "bench: {n} particles, {bonds0} intact bonds, {plain} grain + {joints} joint contacts in the lists, {steps} steps in {s:.3} s on {} threads\n  {:.3e} particle-steps/s, {:.3e} contact-steps/s; {} neighbour rebuilds\n  time per step: grain contacts {:.0} %, joint contacts {:.0} %, particles {:.0} %, rebuilds {:.0} %\n  wall-clock ns per contact-step (all candidates): grain {}, joint {}; per active (touching or bonded) contact: grain {} ({plain_active}), joint {} ({joint_active})",
+        "bench: {n} particles, {bonds0} intact bonds, {plain} grain + {joints} joint contacts in the lists, {steps} steps in {s:.3} s on {} threads\n  {:.3e} particle-steps/s, {:.3e} contact-steps/s; {} neighbour rebuilds\n  time per step: grain contacts {:.0} %, joint contacts {:.0} %, particles {:.0} %, rebuilds {:.0} %\n  wall-clock ns per contact-step (all candidates): grain {}, joint {}; per active (touching or bonded) contact: grain {} ({plain_active}), joint {} ({joint_active})\n  flat-jointed interfaces: {flat} in the list, {flat_active} active, {:.0} % of the step, ns per interface-step {}, per active {}",
         rayon::current_num_threads(),
         n as f64 * steps as f64 / s,
         (plain + joints) as f64 * steps as f64 / s,
@@ -319,6 +339,9 @@ fn cmd_bench(particles: usize, steps: u64, joint_spacing: Option<f64>) -> Result
         per(joint_s, joints),
         per(plain_s, plain_active),
         per(joint_s, joint_active),
+        100.0 * flat_s / s,
+        per(flat_s, flat),
+        per(flat_s, flat_active),
     );
     Ok(())
 }

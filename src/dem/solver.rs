@@ -103,12 +103,13 @@ pub struct Solver {
 }
 
 /// Wall-clock seconds spent in each part of the step since the solver was made (for `bench`
-/// and profiles; `contacts` includes `joints`).
+/// and profiles; `contacts` includes `joints` and `flat`).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct PassTimes {
     pub rebuild: f64,
     pub contacts: f64,
     pub joints: f64,
+    pub flat: f64,
     pub particles: f64,
 }
 
@@ -254,6 +255,7 @@ impl Solver {
             None => 0,
         };
         self.timing.joints += joints_start.elapsed().as_secs_f64();
+        let flat_start = Instant::now();
         let flat_broken = match &model.flat_law {
             Some(flaw) => law_pass(
                 &mut model.flat_joints,
@@ -267,6 +269,7 @@ impl Solver {
             ),
             None => 0,
         };
+        self.timing.flat += flat_start.elapsed().as_secs_f64();
         self.breaks.clear();
         let record = |breaks: &mut Vec<BondBreak>,
                       i: u32,

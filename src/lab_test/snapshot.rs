@@ -109,7 +109,7 @@ pub struct Snapshot {
     pub displacement: Vec<f32>,
     pub mean_stress: Vec<f32>,
     pub broken_bonds: Vec<u16>,
-    /// Intact contact bonds of the matrix, as particle pairs.
+    /// Intact contact bonds of the matrix (and bonded flat-jointed interfaces), as particle pairs.
     pub bonds: Vec<[u32; 2]>,
     /// Intact bonds across joints.
     pub joint_bonds: Vec<[u32; 2]>,
@@ -174,12 +174,20 @@ impl Snapshot {
                 }
             })
             .collect();
-        let bonds = model
+        // A flat-jointed interface counts as a bond while any of its elements is bonded.
+        let mut bonds: Vec<[u32; 2]> = model
             .contacts
             .iter()
             .filter(|c| c.bond.is_some())
             .map(|c| [c.i, c.j])
             .collect();
+        bonds.extend(
+            model
+                .flat_joints
+                .iter()
+                .filter(|c| c.bonded() > 0)
+                .map(|c| [c.i, c.j]),
+        );
         let joint_bonds = model
             .joint_contacts
             .iter()

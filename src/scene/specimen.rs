@@ -176,6 +176,33 @@ impl Default for Material {
 }
 
 impl Material {
+    /// Scales the strengths of the bonds in use — the contact bonds', or the flat joints' σc and
+    /// c — by `f`, means and standard deviations alike (what calibration turns).
+    pub fn scale_strengths(&mut self, f: f64) {
+        match &mut self.flat_joint {
+            Some(fj) => {
+                fj.tensile_mean_mpa *= f;
+                fj.tensile_sd_mpa *= f;
+                fj.cohesion_mean_mpa *= f;
+                fj.cohesion_sd_mpa *= f;
+            }
+            None => {
+                self.bond_normal_mean_mpa *= f;
+                self.bond_normal_sd_mpa *= f;
+                self.bond_shear_mean_mpa *= f;
+                self.bond_shear_sd_mpa *= f;
+            }
+        }
+    }
+
+    /// The mean tensile and shear (cohesion) strengths of the bonds in use, MPa.
+    pub fn strength_means_mpa(&self) -> (f64, f64) {
+        match &self.flat_joint {
+            Some(fj) => (fj.tensile_mean_mpa, fj.cohesion_mean_mpa),
+            None => (self.bond_normal_mean_mpa, self.bond_shear_mean_mpa),
+        }
+    }
+
     pub fn particle_ks(&self) -> f64 {
         self.particle_kn_n_per_m / self.kn_over_ks
     }

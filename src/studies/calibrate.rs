@@ -37,7 +37,8 @@ pub struct Iteration {
     pub young_error: f64,
 }
 
-/// The scene with its stiffnesses scaled by `a` and bond strengths by `b`.
+/// The scene with its stiffnesses scaled by `a` and bond strengths (contact bonds' or flat
+/// joints') by `b`.
 pub fn scaled(base: &Scene, a: f64, b: f64) -> Scene {
     let mut s = base.clone();
     // The same packing for every iteration: genesis keeps the base stiffness.
@@ -49,10 +50,7 @@ pub fn scaled(base: &Scene, a: f64, b: f64) -> Scene {
     let m = &mut s.material;
     m.particle_kn_n_per_m *= a;
     m.wall_kn_n_per_m = m.wall_kn_n_per_m.map(|k| k * a);
-    m.bond_normal_mean_mpa *= b;
-    m.bond_normal_sd_mpa *= b;
-    m.bond_shear_mean_mpa *= b;
-    m.bond_shear_sd_mpa *= b;
+    m.scale_strengths(b);
     s
 }
 
@@ -79,8 +77,8 @@ pub fn calibrate<E>(
             stiffness_factor: a,
             strength_factor: b,
             particle_kn_n_per_m: scene.material.particle_kn_n_per_m,
-            bond_normal_mean_mpa: scene.material.bond_normal_mean_mpa,
-            bond_shear_mean_mpa: scene.material.bond_shear_mean_mpa,
+            bond_normal_mean_mpa: scene.material.strength_means_mpa().0,
+            bond_shear_mean_mpa: scene.material.strength_means_mpa().1,
             ucs_mpa: ucs / 1e6,
             young_gpa: young / 1e9,
             ucs_error: ucs / targets.ucs - 1.0,
@@ -136,6 +134,28 @@ pub fn calibrate<E>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Calibration turns the strengths of the bonds in use: a flat-jointed scene's σc and c,
+    /// not the unused contact-bond fields.
+    #[test]
+    fn a_flat_jointed_scene_is_scaled_on_its_interfaces() {
+        let base = Scene::from_ron_str(
+            "Scene(version: 1, material: (flat_joint: Some((tensile_mean_mpa: 40.0, cohesion_mean_mpa: 160.0))))",
+            "t.ron",
+        )
+        .unwrap();
+        let s = scaled(&base, 2.0, 1.5);
+        let fj = s.material.flat_joint.as_ref().unwrap();
+        assert_eq!((fj.tensile_mean_mpa, fj.cohesion_mean_mpa), (60.0, 240.0));
+        assert_eq!(
+            s.material.bond_normal_mean_mpa,
+            base.material.bond_normal_mean_mpa
+        );
+        assert_eq!(
+            s.material.particle_kn_n_per_m,
+            2.0 * base.material.particle_kn_n_per_m
+        );
+    }
 
     #[test]
     fn converges_on_a_model_that_follows_the_assumed_scaling() {
