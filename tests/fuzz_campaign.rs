@@ -11,7 +11,7 @@
 
 mod common;
 
-use common::{answer, answer_scene, numbers, Answer, HOSTILE};
+use common::{answer, answer_scene, byte_edits, numbers, Answer, HOSTILE};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
@@ -129,20 +129,7 @@ fn mutate_text(text: &str, rng: &mut ChaCha8Rng) -> Option<String> {
             l.insert(k, lines[k]);
             Some(l.join("\n"))
         }
-        _ => {
-            let mut bytes = text.as_bytes().to_vec();
-            for _ in 0..rng.random_range(1..4) {
-                let at = rng.random_range(0..bytes.len());
-                match rng.random_range(0..3) {
-                    0 => bytes[at] = b"(),:.-e0123456789\"[]{}xN"[rng.random_range(0..24)],
-                    1 => {
-                        bytes.remove(at);
-                    }
-                    _ => bytes.insert(at, b"(),:.-e9\"S"[rng.random_range(0..10)]),
-                }
-            }
-            String::from_utf8(bytes).ok()
-        }
+        _ => byte_edits(text, rng),
     }
 }
 

@@ -7,8 +7,8 @@
 
 mod common;
 
-use common::{answer_scene, numbers, HOSTILE};
-use rand::{Rng, SeedableRng};
+use common::{answer_scene, byte_edits, numbers, HOSTILE};
+use rand::SeedableRng;
 use rockdem::scene::{Scene, SceneError};
 use std::path::Path;
 
@@ -60,19 +60,8 @@ fn random_byte_edits_of_the_shipped_scenes_are_answered_not_panicked() {
     let scenes = shipped();
     for k in 0..3000 {
         let (name, text) = &scenes[k % scenes.len()];
-        let mut bytes = text.clone().into_bytes();
-        for _ in 0..rng.random_range(1..4) {
-            let at = rng.random_range(0..bytes.len());
-            match rng.random_range(0..3) {
-                0 => bytes[at] = b"(),:.-e0123456789\"[]{}xN"[rng.random_range(0..24)],
-                1 => {
-                    bytes.remove(at);
-                }
-                _ => bytes.insert(at, b"(),:.-e9\""[rng.random_range(0..9)]),
-            }
-        }
         // Random edits may cut a UTF-8 character: such a file is refused before parsing.
-        if let Ok(mutant) = String::from_utf8(bytes) {
+        if let Some(mutant) = byte_edits(text, &mut rng) {
             if let Err(f) = answer_scene(&mutant, &format!("{name} edit {k}")) {
                 failures.push(f);
             }

@@ -19,65 +19,44 @@ pub fn average_stress(model: &Model, lo: DVec2, hi: DVec2) -> DMat2 {
         // outer product arm ⊗ force: column j holds arm * force_j
         sum += DMat2::from_cols(arm * force.x, arm * force.y);
     };
+    use crate::dem::contacts::Geometry;
+    use crate::dem::particles::perp;
+    // A pair's force on j, added at each particle's contact arm (the resultant at the contact
+    // point: a flat joint's couple carries no net force, and the average counts forces).
+    let mut pair = |i: usize, j: usize, g: Geometry, on_j: DVec2| {
+        if inside(i) {
+            add(g.normal * g.arm_i, -on_j);
+        }
+        if inside(j) {
+            add(-g.normal * g.arm_j, on_j);
+        }
+    };
+    let geometry =
+        |i: usize, j: usize| Geometry::of(p.body[i].pos, p.radius[i], p.body[j].pos, p.radius[j]);
     for k in 0..model.contacts.len() {
         let Some((g, fn_, fs)) = model.contact_forces(k) else {
             continue;
         };
         let c = &model.contacts[k];
-        let (i, j) = (c.i as usize, c.j as usize);
-        let t = crate::dem::particles::perp(g.normal);
-        let on_j = g.normal * fn_ + t * fs;
-        if inside(i) {
-            add(g.normal * g.arm_i, -on_j);
-        }
-        if inside(j) {
-            add(-g.normal * g.arm_j, on_j);
-        }
+        pair(
+            c.i as usize,
+            c.j as usize,
+            g,
+            g.normal * fn_ + perp(g.normal) * fs,
+        );
     }
     for c in &model.joint_contacts {
         let (fn_, fs) = c.transmitted();
-        if fn_ == 0.0 && fs == 0.0 {
-            continue;
-        }
         let (i, j) = (c.i as usize, c.j as usize);
-        let Some(g) = crate::dem::contacts::Geometry::of(
-            p.body[i].pos,
-            p.radius[i],
-            p.body[j].pos,
-            p.radius[j],
-        ) else {
-            continue;
-        };
-        let on_j = c.normal * fn_ + crate::dem::particles::perp(c.normal) * fs;
-        if inside(i) {
-            add(g.normal * g.arm_i, -on_j);
-        }
-        if inside(j) {
-            add(-g.normal * g.arm_j, on_j);
+        if let Some(g) = geometry(i, j).filter(|_| fn_ != 0.0 || fs != 0.0) {
+            pair(i, j, g, c.normal * fn_ + perp(c.normal) * fs);
         }
     }
     for c in &model.flat_joints {
-        let (fn_, fs, moment) = c.transmitted();
-        if fn_ == 0.0 && fs == 0.0 && moment == 0.0 {
-            continue;
-        }
+        let (fn_, fs, _) = c.transmitted();
         let (i, j) = (c.i as usize, c.j as usize);
-        let Some(g) = crate::dem::contacts::Geometry::of(
-            p.body[i].pos,
-            p.radius[i],
-            p.body[j].pos,
-            p.radius[j],
-        ) else {
-            continue;
-        };
-        // The resultant at the contact point: the couple of the element forces carries no net
-        // force, and the average counts forces.
-        let on_j = g.normal * fn_ + crate::dem::particles::perp(g.normal) * fs;
-        if inside(i) {
-            add(g.normal * g.arm_i, -on_j);
-        }
-        if inside(j) {
-            add(-g.normal * g.arm_j, on_j);
+        if let Some(g) = geometry(i, j).filter(|_| fn_ != 0.0 || fs != 0.0) {
+            pair(i, j, g, g.normal * fn_ + perp(g.normal) * fs);
         }
     }
     for (slot, w) in model.walls.iter().enumerate() {
@@ -85,8 +64,7 @@ pub fn average_stress(model: &Model, lo: DVec2, hi: DVec2) -> DMat2 {
             let d = w.distance(p.body[i].pos);
             if inside(i) && d < p.radius[i] {
                 let fn_ = w.law.kn * (p.radius[i] - d);
-                let force = w.normal * fn_
-                    + crate::dem::particles::perp(w.normal) * model.wall_shear[i][slot];
+                let force = w.normal * fn_ + perp(w.normal) * model.wall_shear[i][slot];
                 add(-w.normal * d, force);
             }
         }

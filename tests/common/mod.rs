@@ -3,6 +3,7 @@
 
 #![allow(dead_code)]
 
+use rand::Rng;
 use rockdem::scene::SceneError;
 
 pub const HOSTILE: [&str; 14] = [
@@ -85,4 +86,22 @@ pub fn answer_scene(text: &str, what: &str) -> Result<Answer<rockdem::scene::Sce
         text,
         what,
     )
+}
+
+/// One to three random byte edits of `text` (a byte replaced, removed or inserted, drawn from
+/// the characters RON is made of); None if an edit cut a UTF-8 character (such a file is
+/// refused before parsing).
+pub fn byte_edits(text: &str, rng: &mut impl Rng) -> Option<String> {
+    let mut bytes = text.as_bytes().to_vec();
+    for _ in 0..rng.random_range(1..4) {
+        let at = rng.random_range(0..bytes.len());
+        match rng.random_range(0..3) {
+            0 => bytes[at] = b"(),:.-e0123456789\"[]{}xN"[rng.random_range(0..24)],
+            1 => {
+                bytes.remove(at);
+            }
+            _ => bytes.insert(at, b"(),:.-e9\"S"[rng.random_range(0..10)]),
+        }
+    }
+    String::from_utf8(bytes).ok()
 }
