@@ -676,23 +676,22 @@ fn settle(
     max_steps: u64,
 ) -> StageEnd {
     let mut steps = 0;
-    let energy_ratio = |m: &Model| m.particles.kinetic_energy() / m.strain_energy();
+    let at_rest = |m: &Model| m.particles.kinetic_energy() <= ratio * m.strain_energy();
     while steps < max_steps {
         for _ in 0..100 {
             solver.step(model);
         }
         steps += 100;
-        if steps >= 200 && energy_ratio(model) <= ratio {
+        if steps >= 200 && at_rest(model) {
             break;
         }
     }
-    let reached = energy_ratio(model);
     StageEnd {
         stage,
         steps,
         budget: max_steps,
-        converged: reached <= ratio,
-        reached,
+        converged: at_rest(model),
+        reached: model.particles.kinetic_energy() / model.strain_energy(),
         target: ratio,
     }
 }
