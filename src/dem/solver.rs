@@ -539,12 +539,24 @@ pub fn find_pairs(
         return Vec::new();
     }
     let r_max = radius.iter().cloned().fold(0.0, f64::max);
-    let cell = 2.0 * r_max + skin;
     let mut lo = DVec2::splat(f64::INFINITY);
     let mut hi = DVec2::splat(f64::NEG_INFINITY);
     for b in bodies {
         lo = lo.min(b.pos);
         hi = hi.max(b.pos);
+    }
+    // A particle flung far away (a state about to blow up, which the guard then reports) must
+    // not make a grid of more cells than memory holds: past 4 cells a particle the cells grow.
+    let span = hi - lo;
+    let limit = 4.0 * n as f64 + 16.0;
+    let mut cell = 2.0 * r_max + skin;
+    if !(span.x / cell * span.y / cell <= limit) {
+        cell = if span.is_finite() {
+            cell.max((span.x * span.y / limit).sqrt())
+                .max(span.x.max(span.y) / limit)
+        } else {
+            f64::INFINITY
+        };
     }
     let nx = (((hi.x - lo.x) / cell) as usize + 1).max(1);
     let ny = (((hi.y - lo.y) / cell) as usize + 1).max(1);
@@ -739,6 +751,22 @@ pub fn critical_timestep(model: &Model) -> f64 {
 mod tests {
     use super::*;
     use crate::dem::bonds::ContactBond;
+
+    /// A particle flung to 1e200 m (or to infinity) does not make the cell grid overflow: the
+    /// cells grow, and the touching pair is still found.
+    #[test]
+    fn a_particle_flung_far_away_does_not_overflow_the_grid() {
+        use crate::dem::particles::Body;
+        let at = |x: f64, y: f64| Body {
+            pos: DVec2::new(x, y),
+            ..Default::default()
+        };
+        for far in [1e200, f64::INFINITY] {
+            let bodies = [at(0.0, 0.0), at(1.9, 0.0), at(far, far)];
+            let pairs = find_pairs(&bodies, &[1.0, 1.0, 1.0], 0.1);
+            assert_eq!(pairs, vec![(0, 1)], "far = {far}");
+        }
+    }
 
     #[test]
     fn merge_keeps_history_of_surviving_pairs_and_bonded_ones() {
