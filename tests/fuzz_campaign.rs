@@ -192,6 +192,45 @@ fn parser_campaign(n: u64, seed: u64) -> ParserTally {
     t
 }
 
+/// Case `k`'s accepted mutant (and the refusals on the way): the base's numbers mutated until
+/// the parser accepts them.
+fn run_mutant(
+    bases: &[(String, String)],
+    seed: u64,
+    k: u64,
+) -> Result<(Scene, u64), (String, u64)> {
+    let mut rng = case_rng(seed, k);
+    let (name, text) = &bases[rng.random_range(0..bases.len())];
+    let what = format!("run case {k} ({name})");
+    let mut refusals = 0;
+    loop {
+        let mutant = mutate_numbers(text, &mut rng);
+        match answer_scene(&mutant, &what) {
+            Err(f) => return Err((f, refusals)),
+            Ok(Answer::Refused) => refusals += 1,
+            Ok(Answer::Accepted(s)) => return Ok((s, refusals)),
+        }
+    }
+}
+
+/// Writes run case FUZZ_CASE's mutant (campaign seed FUZZ_SEED) as a scene file to
+/// `fuzz-case-K.ron` in the scratch folder, to be run with `rockdem run`.
+#[test]
+#[ignore = "a tool: reproduces one case of the campaign"]
+fn reproduce() {
+    let env = |k: &str, d: u64| {
+        std::env::var(k)
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(d)
+    };
+    let (seed, k) = (env("FUZZ_SEED", 20261218), env("FUZZ_CASE", 0));
+    let (scene, _) = run_mutant(&run_bases(), seed, k).unwrap();
+    let file = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("fuzz-case-{k}.ron"));
+    std::fs::write(&file, scene.to_ron_string()).unwrap();
+    println!("{}", file.display());
+}
+
 #[derive(Default)]
 struct RunTally {
     cases: u64,
@@ -209,25 +248,25 @@ fn run_campaign(n: u64, seed: u64) -> RunTally {
     let results: Vec<(String, f64, u64)> = (0..n)
         .into_par_iter()
         .map(|k| {
-            let mut rng = case_rng(seed, k);
-            let (name, text) = &bases[rng.random_range(0..bases.len())];
-            let what = format!("run case {k} ({name})");
-            let mut refusals = 0;
-            let mut scene = loop {
-                let mutant = mutate_numbers(text, &mut rng);
-                match answer_scene(&mutant, &what) {
-                    Err(f) => return (format!("FAIL {f}"), 0.0, refusals),
-                    Ok(Answer::Refused) => refusals += 1,
-                    Ok(Answer::Accepted(s)) => break s,
-                }
+            let what = format!("run case {k}");
+            let (mut scene, refusals) = match run_mutant(&bases, seed, k) {
+                Ok(found) => found,
+                Err((f, refusals)) => return (format!("FAIL {f}"), 0.0, refusals),
             };
             let s = &scene.specimen;
             if s.particles_in(s.width_m * s.height_m) > MAX_PARTICLES {
                 return ("too large for the harness".into(), 0.0, refusals);
             }
             scene.solver.max_steps = scene.solver.max_steps.min(MAX_STEPS);
+            // On a pool of its own: on the shared pool a run waiting for its parallel loop
+            // would steal whole other runs, and its clock would count them.
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(1)
+                .build()
+                .expect("a one-thread pool");
             let t = Instant::now();
-            let r = std::panic::catch_unwind(|| job::run(&scene, &mut job::Silent));
+            let r =
+                pool.install(|| std::panic::catch_unwind(|| job::run(&scene, &mut job::Silent)));
             let wall = t.elapsed().as_secs_f64();
             let outcome = match r {
                 Err(_) => format!("FAIL {what}: panicked"),

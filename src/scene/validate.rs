@@ -510,6 +510,12 @@ pub const RANGES: &[(&str, f64, f64, &str)] = &[
         "N/m per unit thickness, as the particles'",
     ),
     (
+        "solver.skin_over_r_min",
+        0.05,
+        10.0,
+        "past a few Rmin every pair is a candidate and each step goes all-pairs; below 0.05 the list is rebuilt nearly every step",
+    ),
+    (
         "material.bond_normal_sd_mpa",
         0.0,
         1.0e5,
@@ -570,6 +576,7 @@ impl Scene {
             ),
             ("material.bond_shear_mean_mpa", Some(m.bond_shear_mean_mpa)),
             ("material.bond_normal_sd_mpa", Some(m.bond_normal_sd_mpa)),
+            ("solver.skin_over_r_min", Some(self.solver.skin_over_r_min)),
             ("material.bond_shear_sd_mpa", Some(m.bond_shear_sd_mpa)),
             (
                 "joints.normal_stiffness_pa_per_m",
