@@ -37,8 +37,8 @@
 //! force the linear contact carried, shared equally by its elements, so installing it does not
 //! jolt the packing.
 //!
-//! Where this differs from PFC's FJ model: the interface turns with the centre line (PFC's turns
-//! with the mean rotation of the two pieces); the element stiffness per area is chosen so that a
+//! Where this differs from PFC's FJ model: the interface turns with the centre line (PFC's
+//! follows the rotation of the two pieces); the element stiffness per area is chosen so that a
 //! whole interface has the contact stiffness of the linear law (kn·A = kn_contact), not from an
 //! effective modulus; there is no residual cohesion after breakage and no partial bonding of one
 //! interface (an interface is bonded, slit or gapped as a whole).

@@ -116,8 +116,7 @@ pub struct Material {
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct FlatJointSpec {
-    /// Elements per interface N, 1 to 4. Default 2 (the fewest that carry a bending moment,
-    /// as in Potyondy 2012's 2D material).
+    /// Elements per interface N, 1 to 4. Default 2 (the fewest that carry a bending moment).
     pub elements: u8,
     /// λ: the interface's half-length is λ·min(R1, R2), in (0, 1]. Default 1.
     pub radius_multiplier: f64,
