@@ -241,43 +241,77 @@ struct RunTally {
     failures: Vec<String>,
 }
 
+/// Case `k`: its accepted mutant run to its end on `pool`; (outcome, wall seconds, parser
+/// refusals on the way).
+fn run_case(
+    bases: &[(String, String)],
+    seed: u64,
+    k: u64,
+    pool: &rayon::ThreadPool,
+) -> (String, f64, u64) {
+    let what = format!("run case {k}");
+    if std::env::var_os("FUZZ_TRACE").is_some() {
+        eprintln!("start {what}");
+    }
+    let (mut scene, refusals) = match run_mutant(bases, seed, k) {
+        Ok(found) => found,
+        Err((f, refusals)) => return (format!("FAIL {f}"), 0.0, refusals),
+    };
+    let s = &scene.specimen;
+    if s.particles_in(s.width_m * s.height_m) > MAX_PARTICLES {
+        return ("too large for the harness".into(), 0.0, refusals);
+    }
+    scene.solver.max_steps = scene.solver.max_steps.min(MAX_STEPS);
+    let t = Instant::now();
+    let r = pool.install(|| std::panic::catch_unwind(|| job::run(&scene, &mut job::Silent)));
+    let wall = t.elapsed().as_secs_f64();
+    let outcome = match r {
+        Err(_) => format!("FAIL {what}: panicked"),
+        Ok(_) if wall > HANG_S => format!("FAIL {what}: took {wall:.0} s (a hang)"),
+        Ok(Ok(out)) if out.warnings.is_empty() => "results".into(),
+        Ok(Ok(_)) => "results with warnings".into(),
+        Ok(Err(e)) => format!("refused or stopped: {}", kind(&e)),
+    };
+    (outcome, wall, refusals)
+}
+
 /// `n` runs of accepted mutants of the tiny bases, each run to its end. A case mutates its base
 /// until the parser accepts the mutant (the refusals on the way are counted, and checked located).
 fn run_campaign(n: u64, seed: u64) -> RunTally {
     let bases = run_bases();
-    let results: Vec<(String, f64, u64)> = (0..n)
-        .into_par_iter()
-        .map(|k| {
-            let what = format!("run case {k}");
-            let (mut scene, refusals) = match run_mutant(&bases, seed, k) {
-                Ok(found) => found,
-                Err((f, refusals)) => return (format!("FAIL {f}"), 0.0, refusals),
-            };
-            let s = &scene.specimen;
-            if s.particles_in(s.width_m * s.height_m) > MAX_PARTICLES {
-                return ("too large for the harness".into(), 0.0, refusals);
-            }
-            scene.solver.max_steps = scene.solver.max_steps.min(MAX_STEPS);
-            // On a pool of its own: on the shared pool a run waiting for its parallel loop
-            // would steal whole other runs, and its clock would count them.
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(1)
-                .build()
-                .expect("a one-thread pool");
-            let t = Instant::now();
-            let r =
-                pool.install(|| std::panic::catch_unwind(|| job::run(&scene, &mut job::Silent)));
-            let wall = t.elapsed().as_secs_f64();
-            let outcome = match r {
-                Err(_) => format!("FAIL {what}: panicked"),
-                Ok(_) if wall > HANG_S => format!("FAIL {what}: took {wall:.0} s (a hang)"),
-                Ok(Ok(out)) if out.warnings.is_empty() => "results".into(),
-                Ok(Ok(_)) => "results with warnings".into(),
-                Ok(Err(e)) => format!("refused or stopped: {}", kind(&e)),
-            };
-            (outcome, wall, refusals)
-        })
-        .collect();
+    // Plain threads, each with a one-thread pool of its own for its runs: a run on a shared
+    // pool steals other runs while it waits for its parallel loops (its clock would count them),
+    // and `install` from another pool's worker nests such waits until the stack overflows.
+    let next = std::sync::atomic::AtomicU64::new(0);
+    let workers = std::thread::available_parallelism().map_or(2, |n| n.get());
+    let mut results: Vec<(u64, String, f64, u64)> = std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..workers)
+            .map(|_| {
+                scope.spawn(|| {
+                    let pool = rayon::ThreadPoolBuilder::new()
+                        .num_threads(1)
+                        .build()
+                        .expect("a one-thread pool");
+                    let mut mine = Vec::new();
+                    loop {
+                        let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                        if k >= n {
+                            break;
+                        }
+                        let (outcome, wall, refusals) = run_case(&bases, seed, k, &pool);
+                        mine.push((k, outcome, wall, refusals));
+                    }
+                    mine
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .flat_map(|h| h.join().expect("a campaign worker"))
+            .collect()
+    });
+    results.sort_by_key(|r| r.0);
+    let results = results.into_iter().map(|(_, o, w, r)| (o, w, r));
     let mut t = RunTally::default();
     for (outcome, wall, refusals) in results {
         t.cases += 1;
