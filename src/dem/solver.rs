@@ -550,7 +550,8 @@ pub fn find_pairs(
     let span = hi - lo;
     let limit = 4.0 * n as f64 + 16.0;
     let mut cell = 2.0 * r_max + skin;
-    if !(span.x / cell * span.y / cell <= limit) {
+    let cells = span.x / cell * span.y / cell;
+    if cells.is_nan() || cells > limit {
         cell = if span.is_finite() {
             cell.max((span.x * span.y / limit).sqrt())
                 .max(span.x.max(span.y) / limit)
