@@ -277,12 +277,12 @@ fn run_case(
 
 /// `n` runs of accepted mutants of the tiny bases, each run to its end. A case mutates its base
 /// until the parser accepts the mutant (the refusals on the way are counted, and checked located).
-fn run_campaign(n: u64, seed: u64) -> RunTally {
+fn run_campaign(first: u64, n: u64, seed: u64) -> RunTally {
     let bases = run_bases();
     // Plain threads, each with a one-thread pool of its own for its runs: a run on a shared
     // pool steals other runs while it waits for its parallel loops (its clock would count them),
     // and `install` from another pool's worker nests such waits until the stack overflows.
-    let next = std::sync::atomic::AtomicU64::new(0);
+    let next = std::sync::atomic::AtomicU64::new(first);
     let workers = std::thread::available_parallelism().map_or(2, |n| n.get());
     let mut results: Vec<(u64, String, f64, u64)> = std::thread::scope(|scope| {
         let handles: Vec<_> = (0..workers)
@@ -295,7 +295,7 @@ fn run_campaign(n: u64, seed: u64) -> RunTally {
                     let mut mine = Vec::new();
                     loop {
                         let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                        if k >= n {
+                        if k >= first + n {
                             break;
                         }
                         let (outcome, wall, refusals) = run_case(&bases, seed, k, &pool);
@@ -381,7 +381,7 @@ fn check(p: &ParserTally, r: &RunTally) {
 fn mutated_inputs_are_answered_and_accepted_runs_end() {
     let t = Instant::now();
     let p = parser_campaign(20_000, 2412);
-    let r = run_campaign(24, 2412);
+    let r = run_campaign(0, 24, 2412);
     eprintln!("{}", report(&p, &r, t.elapsed().as_secs_f64()));
     check(&p, &r);
     assert!(
@@ -396,7 +396,8 @@ fn mutated_inputs_are_answered_and_accepted_runs_end() {
 }
 
 /// The long campaign (README figures): sizes and seed from FUZZ_PARSER_CASES, FUZZ_RUN_CASES,
-/// FUZZ_SEED; the report also goes to `fuzz-campaign.txt` in the test's scratch folder.
+/// FUZZ_SEED, and FUZZ_FIRST_RUN (the first run case, to continue a campaign in parts); the
+/// report also goes to `fuzz-campaign.txt` in the test's scratch folder.
 #[test]
 #[ignore = "the long campaign: an hour or more on two cores"]
 fn campaign() {
@@ -409,7 +410,11 @@ fn campaign() {
     let seed = env("FUZZ_SEED", 20261218);
     let t = Instant::now();
     let p = parser_campaign(env("FUZZ_PARSER_CASES", 1_000_000), seed);
-    let r = run_campaign(env("FUZZ_RUN_CASES", 10_000), seed);
+    let r = run_campaign(
+        env("FUZZ_FIRST_RUN", 0),
+        env("FUZZ_RUN_CASES", 10_000),
+        seed,
+    );
     let text = format!("seed {seed}\n{}", report(&p, &r, t.elapsed().as_secs_f64()));
     let file = Path::new(env!("CARGO_TARGET_TMPDIR")).join("fuzz-campaign.txt");
     std::fs::write(&file, &text).unwrap();
