@@ -6,6 +6,7 @@ pub mod flat_joint;
 pub mod guard;
 pub mod joints;
 pub mod model;
+pub mod neighbours;
 pub mod particles;
 pub mod servo;
 pub mod solver;
