@@ -37,6 +37,49 @@ fn genesis_fills_the_box_at_about_the_target_porosity_and_bonds_every_contact() 
     assert!(lo.y > -1e-4 && hi.y < scene.specimen.height_m + 1e-4);
 }
 
+/// Enlarging the floaters in their cages (PFC's way) instead of removing them keeps almost every
+/// particle, closes their cages and so lowers the porosity and raises the coordination number of
+/// the same packing; what is left loose (a cage no larger than its floater) still goes. The
+/// packing's porosity, read away from the walls, is below the box's (the walls order the first
+/// layers), and both stay above the expansion's 14.37 %: a random packing of these disks jams
+/// looser than that (README, "Genesis and its porosity").
+#[test]
+fn enlarged_floaters_close_their_cages() {
+    let removed_scene = small();
+    let mut enlarged_scene = small();
+    enlarged_scene.specimen.floaters = rockdem::scene::Floaters::Enlarge;
+    let (removed, _) = build(&removed_scene, &mut |_| {});
+    let (enlarged, _) = build(&enlarged_scene, &mut |_| {});
+    assert!(enlarged.floaters_enlarged > 0);
+    assert!(
+        enlarged.floaters_removed * 5 < removed.floaters_removed,
+        "removed {} vs {} without enlargement",
+        enlarged.floaters_removed,
+        removed.floaters_removed
+    );
+    let bulk = |s: &rockdem::lab_test::specimen::Specimen| s.packing_porosity.unwrap();
+    assert!(
+        bulk(&enlarged) < bulk(&removed) - 0.01,
+        "{} vs {}",
+        bulk(&enlarged),
+        bulk(&removed)
+    );
+    assert!(enlarged.coordination > removed.coordination);
+    for s in [&removed, &enlarged] {
+        assert!(
+            bulk(s) < s.porosity && bulk(s) > 0.1437,
+            "{} {}",
+            bulk(s),
+            s.porosity
+        );
+        assert!(
+            s.coordination > 3.0 && s.coordination < 4.5,
+            "{}",
+            s.coordination
+        );
+    }
+}
+
 #[test]
 fn genesis_is_deterministic_and_depends_on_the_seed() {
     let scene = small();

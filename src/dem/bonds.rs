@@ -92,7 +92,31 @@ impl CrackKind {
 
 /// The bond section 2·min(R1,R2)·t, m², that turns a strength in Pa into a force in N.
 pub fn bond_section(r1: f64, r2: f64, thickness: f64) -> f64 {
-    2.0 * r1.min(r2) * thickness
+    BondRadius::Min.section(r1, r2, thickness)
+}
+
+/// Which radius R̄ of a bonded pair sets the section 2·R̄·t a contact-bond strength acts on
+/// (`material.bond_radius`). PFC's parallel bond takes the smaller radius (R̄ = λ·min); a contact
+/// bond has no section in PFC (its strengths are forces), so a stress reading of one needs a
+/// choice, and the pair's mean is the other common one.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+pub enum BondRadius {
+    /// min(R1, R2).
+    #[default]
+    Min,
+    /// (R1 + R2) / 2.
+    Mean,
+}
+
+impl BondRadius {
+    /// The section 2·R̄·t, m².
+    pub fn section(self, r1: f64, r2: f64, thickness: f64) -> f64 {
+        let r = match self {
+            BondRadius::Min => r1.min(r2),
+            BondRadius::Mean => 0.5 * (r1 + r2),
+        };
+        2.0 * r * thickness
+    }
 }
 
 /// A distribution of strength (any unit): by default a truncated normal (mean and standard

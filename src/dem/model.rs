@@ -148,6 +148,21 @@ impl Model {
         count
     }
 
+    /// The coordination number: particle–particle contacts that touch or are bonded, per
+    /// particle (walls not counted), 2·contacts / particles.
+    pub fn mean_coordination(&self) -> f64 {
+        let grain = (0..self.contacts.len())
+            .filter(|&k| self.is_active(k))
+            .count();
+        let joint = self
+            .joint_contacts
+            .iter()
+            .filter(|c| c.transmitted() != (0.0, 0.0))
+            .count();
+        let flat = self.flat_joints.iter().filter(|c| c.is_active()).count();
+        2.0 * (grain + joint + flat) as f64 / self.particles.len().max(1) as f64
+    }
+
     /// Elastic energy stored in the contact springs (grains and walls), J.
     pub fn strain_energy(&self) -> f64 {
         let mut e = 0.0;

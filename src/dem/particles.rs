@@ -113,6 +113,16 @@ impl Particles {
             .sum()
     }
 
+    /// Σ of each disk's area inside the rectangle [lo, hi], m² (exact: each disk's chord
+    /// integrated in closed form, `disk_area_within`).
+    pub fn solid_area_within(&self, lo: DVec2, hi: DVec2) -> f64 {
+        self.body
+            .iter()
+            .zip(&self.radius)
+            .map(|(b, &r)| disk_area_within(b.pos, r, lo, hi))
+            .sum()
+    }
+
     /// Translational plus rotational kinetic energy, J.
     pub fn kinetic_energy(&self) -> f64 {
         self.body
@@ -133,4 +143,66 @@ pub fn cross(a: DVec2, b: DVec2) -> f64 {
 #[inline]
 pub fn perp(n: DVec2) -> DVec2 {
     DVec2::new(-n.y, n.x)
+}
+
+/// The area of the disk (centre `c`, radius `r`) inside the rectangle [lo, hi], m². With u = x − cx
+/// and s(u) = √(r² − u²), the part of the chord at u below the line y = cy + d has length
+/// s + clamp(d, −s, s); its integral over the rectangle's columns is closed-form through
+/// ∫s du = (u·s + r²·asin(u/r)) / 2, and the area is that below the top edge less that below the
+/// bottom edge.
+pub fn disk_area_within(c: DVec2, r: f64, lo: DVec2, hi: DVec2) -> f64 {
+    let a = (lo.x - c.x).clamp(-r, r);
+    let b = (hi.x - c.x).clamp(-r, r);
+    if b <= a || r <= 0.0 {
+        return 0.0;
+    }
+    let chord = |u: f64| 0.5 * (u * (r * r - u * u).max(0.0).sqrt() + r * r * (u / r).asin());
+    let s = |a: f64, b: f64| chord(b) - chord(a);
+    let below = |d: f64| {
+        let w = (r * r - d * d).max(0.0).sqrt();
+        let (ia, ib) = (a.max(-w), b.min(w));
+        let (inner_len, inner_s) = if ib > ia {
+            (ib - ia, s(ia, ib))
+        } else {
+            (0.0, 0.0)
+        };
+        s(a, b) + d * inner_len + d.signum() * (s(a, b) - inner_s)
+    };
+    (below(hi.y - c.y) - below(lo.y - c.y)).max(0.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::PI;
+
+    /// A disk inside, cut in half by an edge, in a corner (a quarter), and the four quadrants
+    /// of a cross summing to the whole: exact to rounding.
+    #[test]
+    fn a_disk_inside_a_rectangle_has_its_exact_area() {
+        let (c, r) = (DVec2::new(0.3, -0.2), 0.1);
+        let big = DVec2::splat(10.0);
+        let close = |a: f64, b: f64| (a - b).abs() < 1e-14;
+        assert!(close(disk_area_within(c, r, -big, big), PI * r * r));
+        let half = disk_area_within(c, r, DVec2::new(c.x, -10.0), big);
+        assert!(close(half, 0.5 * PI * r * r), "{half}");
+        let quarter = disk_area_within(c, r, c, big);
+        assert!(close(quarter, 0.25 * PI * r * r), "{quarter}");
+        let at = c + DVec2::new(0.03, -0.07);
+        let parts: f64 = [
+            (-big, at),
+            (DVec2::new(at.x, -10.0), DVec2::new(10.0, at.y)),
+            (DVec2::new(-10.0, at.y), DVec2::new(at.x, 10.0)),
+            (at, big),
+        ]
+        .iter()
+        .map(|(lo, hi)| disk_area_within(c, r, *lo, *hi))
+        .sum();
+        assert!(close(parts, PI * r * r), "{parts}");
+        assert_eq!(disk_area_within(c, r, big * 0.5, big), 0.0);
+        // A circular segment of height h = r/2: r²·acos(1/2) − (r/2)·√(r² − r²/4).
+        let segment = disk_area_within(c, r, DVec2::new(-10.0, c.y + 0.5 * r), big);
+        let exact = r * r * (0.5f64).acos() - 0.5 * r * (r * r - 0.25 * r * r).sqrt();
+        assert!(close(segment, exact), "{segment} vs {exact}");
+    }
 }

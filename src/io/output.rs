@@ -301,8 +301,21 @@ pub struct RunSummary {
     pub joint_contacts: usize,
     pub joint_bonds: usize,
     pub floaters_removed: usize,
+    /// Floaters enlarged in place (`specimen.floaters: Enlarge`).
+    #[serde(default)]
+    pub floaters_enlarged: usize,
+    /// Porosity over the whole genesis box (walls' ordered layers included).
     #[serde(deserialize_with = "nan_if_null")]
     pub porosity: f64,
+    /// Porosity of the bulk packing, away from the walls (`Specimen::packing_porosity`).
+    #[serde(default)]
+    pub packing_porosity: Option<f64>,
+    /// The scene's porosity, for comparison: the expansion's target.
+    #[serde(default)]
+    pub target_porosity: Option<f64>,
+    /// Particle–particle contacts per particle once bonded.
+    #[serde(default, deserialize_with = "nan_if_null")]
+    pub coordination: f64,
     #[serde(deserialize_with = "nan_if_null")]
     pub width_m: f64,
     #[serde(deserialize_with = "nan_if_null")]
@@ -403,7 +416,11 @@ pub fn summary(scene: &Scene, out: &JobOutcome, wall_s: f64) -> RunSummary {
         joint_contacts: out.specimen.model.joint_contacts.len(),
         joint_bonds: out.specimen.joint_bonds,
         floaters_removed: out.specimen.floaters_removed,
+        floaters_enlarged: out.specimen.floaters_enlarged,
         porosity: out.specimen.porosity,
+        packing_porosity: out.specimen.packing_porosity,
+        target_porosity: Some(scene.specimen.porosity),
+        coordination: out.specimen.coordination,
         width_m: out.specimen.width,
         height_m: out.specimen.height,
         steps: out.record.steps,

@@ -21,17 +21,28 @@
 //!    `loading.jaw_friction`); the side walls are removed and the specimen is settled between
 //!    the fixed platens, and a platen left clear of it is brought to touch it (seating).
 
-use crate::dem::bonds::{bond_section, ContactBond, StrengthDistribution};
+use crate::dem::bonds::{ContactBond, StrengthDistribution};
 use crate::dem::contacts::{series, LinearLaw};
 use crate::dem::flat_joint::{FlatJointInstall, FlatJointLaw, Interface};
 use crate::dem::joints::{layered, JointLaw};
 use crate::dem::model::{Model, MAX_WALLS};
 use crate::dem::particles::Particles;
-use crate::dem::servo::hold_walls;
 use crate::dem::solver::{Solver, TimeStep};
-use crate::dem::stress::average_stress;
-use crate::dem::walls::{Servo, Wall, WallRole};
-use crate::scene::{FlatJointSpec, JointsSpec, Material, Scene, TestKind, MPA};
+use crate::dem::walls::{Wall, WallRole};
+use crate::lab_test::packing::{
+    box_corners, cell_order, enlarge_floaters, expand, install_isotropic_stress, Budgets,
+    EXPANSION_STAGES, INITIAL_RADIUS_FACTOR, ISOTROPIC_STAGE, SETTLED_ENERGY_RATIO,
+};
+pub use crate::lab_test::packing::{GenesisStage, StageEnd};
+
+/// The packing's porosity is read in a window this many Rmax inside the genesis box (or the
+/// square inscribed in a Brazilian disc): the walls order the first layers of disks, and the
+/// porosity a rock has is the bulk's (PFC reads it in measurement circles inside the specimen).
+const PACKING_WINDOW_INSET: f64 = 4.0;
+
+/// Steps of settling between the platens once the side walls are gone.
+const SETTLE_STEPS: u64 = 1_000;
+use crate::scene::{FlatJointSpec, Floaters, JointsSpec, Material, Scene, TestKind, MPA};
 use glam::DVec2;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -51,8 +62,20 @@ pub struct Specimen {
     pub right_gauge: Vec<u32>,
     /// Porosity 1 − Σ πR² / (width·height) at the end of genesis.
     pub porosity: f64,
+    /// Porosity of the packing away from the walls, after the floater treatment: the disks'
+    /// area inside a window `PACKING_WINDOW_INSET`·Rmax inside the genesis box (or the square
+    /// inscribed in a Brazilian disc); None if the specimen is too small to hold one.
+    #[serde(default)]
+    pub packing_porosity: Option<f64>,
+    /// The coordination number once bonded: particle–particle contacts per particle
+    /// (`Model::mean_coordination`).
+    #[serde(default)]
+    pub coordination: f64,
     /// Particles removed as floaters.
     pub floaters_removed: usize,
+    /// Floaters grown in place until they touched enough neighbours (`specimen.floaters`).
+    #[serde(default)]
+    pub floaters_enlarged: usize,
     /// Contact bonds installed in the rock matrix.
     pub bonds: usize,
     /// Joint contacts bonded.
@@ -92,45 +115,6 @@ impl Specimen {
             .collect()
     }
 }
-
-/// How one genesis stage ended. A stage that runs out of its step budget does not stop genesis
-/// (the next stage starts from where it is), but the run says so: see `Specimen::unconverged`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct StageEnd {
-    /// "expansion 3 of 5", "isotropic stress", "servo hold".
-    pub stage: String,
-    pub steps: u64,
-    pub budget: u64,
-    /// Whether the stage met its criterion (`reached` ≤ `target`) within its budget.
-    pub converged: bool,
-    /// The stage's measure at its end: kinetic / strain energy for the settling stages, the
-    /// mean-stress error |σ − σ0| / σ0 for the isotropic stress.
-    pub reached: f64,
-    pub target: f64,
-}
-
-/// Where genesis is, for a progress display.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum GenesisStage {
-    Expanding { stage: usize, of: usize },
-    Servo { step: u64 },
-    Settling,
-}
-
-const EXPANSION_STAGES: usize = 5;
-const ISOTROPIC_STAGE: &str = "isotropic stress";
-const STEPS_PER_STAGE: u64 = 2000;
-const STEPS_PER_STAGE_PER_DIAMETER: f64 = 14.0;
-const EXPANSION_ENERGY_RATIO: f64 = 1e-2;
-const SETTLED_ENERGY_RATIO: f64 = 1e-3;
-const MAX_RADIUS_CHANGE: f64 = 0.0025;
-const INITIAL_RADIUS_FACTOR: f64 = 0.6;
-const SERVO_TOLERANCE: f64 = 0.25;
-const RADIUS_ITERATIONS: usize = 25;
-const STEPS_PER_RADIUS_ITERATION: u64 = 3000;
-const STEPS_PER_ITERATION_PER_DIAMETER: f64 = 21.0;
-const SERVO_HOLD_STEPS: u64 = 1_000;
-const SETTLE_STEPS: u64 = 1_000;
 
 /// The solver a scene asks for.
 pub fn solver_for(scene: &Scene) -> Solver {
@@ -200,43 +184,24 @@ pub fn build(scene: &Scene, progress: &mut dyn FnMut(GenesisStage)) -> (Specimen
         Wall::new(WallRole::Right, DVec2::new(w, 0.0), wall_law),
     ];
     let mut solver = solver_for(scene);
-    // Settling takes longer the more grains a stress wave must cross: the step caps grow with
-    // the specimen's size in mean diameters (137 for the default specimen).
-    let across = w.max(h) / (r_min + r_max);
-    let stage_steps = STEPS_PER_STAGE.max((STEPS_PER_STAGE_PER_DIAMETER * across) as u64);
-    let iteration_steps =
-        STEPS_PER_RADIUS_ITERATION.max((STEPS_PER_ITERATION_PER_DIAMETER * across) as u64);
-
-    let mut stages = Vec::new();
-    for stage in 1..=EXPANSION_STAGES {
-        progress(GenesisStage::Expanding {
-            stage,
-            of: EXPANSION_STAGES,
-        });
-        let f = INITIAL_RADIUS_FACTOR
-            + (1.0 - INITIAL_RADIUS_FACTOR) * stage as f64 / EXPANSION_STAGES as f64;
-        for (i, r) in final_radius.iter().enumerate() {
-            model.particles.set_radius(i, r * f);
-        }
-        solver.invalidate();
-        stages.push(settle(
-            &mut model,
-            &mut solver,
-            format!("expansion {stage} of {EXPANSION_STAGES}"),
-            EXPANSION_ENERGY_RATIO,
-            stage_steps,
-        ));
-    }
-
+    let budgets = Budgets::across(w.max(h) / (r_min + r_max));
+    let mut stages = expand(&mut model, &mut solver, &final_radius, budgets, progress);
     let sigma0 = spec.isotropic_stress_mpa * MPA;
     stages.push(install_isotropic_stress(
         &mut model,
         &mut solver,
         sigma0,
         r_min,
-        iteration_steps,
+        budgets.iteration_steps,
         progress,
     ));
+    let mut floaters_enlarged = 0;
+    if spec.floaters == Floaters::Enlarge {
+        let (stage, grown) =
+            enlarge_floaters(&mut model, &mut solver, spec.min_contacts, sigma0, r_max);
+        stages.push(stage);
+        floaters_enlarged = grown;
+    }
 
     // A Brazilian disc is cut from the square packing: particles whose centres lie outside the
     // inscribed circle go first, then the floaters (so the cut edge is cleaned too).
@@ -266,6 +231,19 @@ pub fn build(scene: &Scene, progress: &mut dyn FnMut(GenesisStage)) -> (Specimen
     let kept: Vec<usize> = (0..keep.len()).filter(|&i| keep[i]).collect();
     let order = cell_order(&model, &kept, 2.0 * r_max);
     model.particles.reorder(&order);
+    let packing_porosity = {
+        let (lo, hi) = match scene.loading.test {
+            TestKind::Brazilian => {
+                let half = DVec2::splat(disc_radius / std::f64::consts::SQRT_2);
+                (disc_centre - half, disc_centre + half)
+            }
+            TestKind::Ucs | TestKind::Biaxial => box_corners(&model),
+        };
+        let inset = DVec2::splat(PACKING_WINDOW_INSET * r_max);
+        let (lo, hi) = (lo + inset, hi - inset);
+        let area = (hi.x - lo.x) * (hi.y - lo.y);
+        (area > 0.0).then(|| 1.0 - model.particles.solid_area_within(lo, hi) / area)
+    };
     model.contacts.clear();
     model.wall_shear = vec![[0.0; MAX_WALLS]; model.particles.len()];
     if let Some(layer) = &scene.joints.layered {
@@ -310,7 +288,7 @@ pub fn build(scene: &Scene, progress: &mut dyn FnMut(GenesisStage)) -> (Specimen
         0
     } else {
         model.bond_touching_pairs(|i, j| {
-            let section = bond_section(radius[i], radius[j], thickness);
+            let section = mat.bond_radius.section(radius[i], radius[j], thickness);
             ContactBond {
                 normal_strength_n: normal.sample(&mut rng) * section,
                 shear_strength_n: shear.sample(&mut rng) * section,
@@ -367,6 +345,7 @@ pub fn build(scene: &Scene, progress: &mut dyn FnMut(GenesisStage)) -> (Specimen
     for wall in &mut model.walls {
         wall.law = wall_law_of(1.0);
     }
+    let coordination = model.mean_coordination();
 
     let (corner_lo, corner_hi) = box_corners(&model);
     let (left, bottom) = (corner_lo.x, corner_lo.y);
@@ -433,7 +412,10 @@ pub fn build(scene: &Scene, progress: &mut dyn FnMut(GenesisStage)) -> (Specimen
             left_gauge,
             right_gauge,
             porosity,
+            packing_porosity,
+            coordination,
             floaters_removed,
+            floaters_enlarged,
             bonds,
             joint_bonds: joints_bonded,
             genesis_steps,
@@ -516,120 +498,6 @@ pub fn open_microcracks(
     made
 }
 
-/// Brings the packing to the isotropic stress `sigma0` by scaling all radii uniformly with the
-/// walls fixed (Potyondy & Cundall's procedure), then holds it there with the wall servo while the
-/// assembly settles. Says how the radius iterations ended.
-///
-/// The radius factor is found by Newton steps on the mean stress σ(f): if every radius is scaled
-/// by f, each touching contact's overlap grows by (Ri + Rj)·Δf ≈ d·Δf, so
-/// dσ/df ≈ Σ kn·d² / (2·A·t) over touching contacts (walls: kn·R²/(A·t) each).
-fn install_isotropic_stress(
-    model: &mut Model,
-    solver: &mut Solver,
-    sigma0: f64,
-    r_min: f64,
-    iteration_steps: u64,
-    progress: &mut dyn FnMut(GenesisStage),
-) -> StageEnd {
-    let t = model.particles.thickness;
-    let box_of = box_corners;
-    let tolerance = SERVO_TOLERANCE * sigma0.max(1.0);
-    let mut last: Option<(f64, f64)> = None; // (cumulative radius factor, mean stress)
-    let mut factor = 1.0;
-    let first_step = model.step;
-    let mut error = f64::INFINITY;
-    for iteration in 0..RADIUS_ITERATIONS {
-        progress(GenesisStage::Servo { step: model.step });
-        settle(
-            model,
-            solver,
-            format!("radius iteration {iteration}"),
-            SETTLED_ENERGY_RATIO,
-            iteration_steps,
-        );
-        let (lo, hi) = box_of(model);
-        let area = (hi.x - lo.x) * (hi.y - lo.y);
-        let stress = average_stress(model, lo, hi);
-        let mean = 0.5 * (stress.x_axis.x + stress.y_axis.y);
-        error = (mean - sigma0).abs();
-        if iteration > 0 && error <= tolerance {
-            break;
-        }
-        let mut stiffness = 0.0;
-        for k in 0..model.contacts.len() {
-            if let Some(g) = model.geometry(k).filter(|g| g.overlap > 0.0) {
-                let d = g.arm_i + g.arm_j;
-                stiffness += model.law.kn * d * d;
-            }
-        }
-        stiffness /= 2.0 * area * t;
-        for w in &model.walls {
-            for i in 0..model.particles.len() {
-                let r = model.particles.radius[i];
-                if w.distance(model.particles.body[i].pos) < r {
-                    stiffness += w.law.kn * r * r / (area * t);
-                }
-            }
-        }
-        if stiffness <= 0.0 {
-            break;
-        }
-        // Contacts open and the packing rearranges as the radii shrink, so the response is softer
-        // than the contact estimate; the secant of the last two iterations (with a 25 % margin
-        // against overshooting into an unjammed packing) says by how much.
-        if let Some((f_prev, s_prev)) = last {
-            let secant = (mean - s_prev) / (factor - f_prev);
-            if secant.is_finite() && secant > 0.0 {
-                stiffness = stiffness.min(1.25 * secant);
-            }
-        }
-        last = Some((factor, mean));
-        let df = ((sigma0 - mean) / stiffness).clamp(-MAX_RADIUS_CHANGE, MAX_RADIUS_CHANGE);
-        factor *= 1.0 + df;
-        for i in 0..model.particles.len() {
-            let r = model.particles.radius[i];
-            model.particles.set_radius(i, r * (1.0 + df));
-        }
-        solver.invalidate();
-    }
-    // Hold σ0 with the servo while the assembly comes to rest.
-    let max_speed = 1e-4 * r_min / model.dt.max(1e-30);
-    let servo = Servo {
-        target: sigma0,
-        relaxation: 0.2,
-        max_speed,
-    };
-    let slots_of = |m: &Model, platens: bool| -> Vec<usize> {
-        (0..m.walls.len())
-            .filter(|&k| {
-                let platen = matches!(
-                    m.walls[k].role,
-                    WallRole::BottomPlaten | WallRole::TopPlaten
-                );
-                platen == platens
-            })
-            .collect()
-    };
-    let (platens, sides) = (slots_of(model, true), slots_of(model, false));
-    for _ in 0..SERVO_HOLD_STEPS {
-        let (lo, hi) = box_of(model);
-        hold_walls(model, solver, &platens, hi.x - lo.x, &servo);
-        hold_walls(model, solver, &sides, hi.y - lo.y, &servo);
-        solver.step(model);
-    }
-    for w in &mut model.walls {
-        w.vel = DVec2::ZERO;
-    }
-    StageEnd {
-        stage: ISOTROPIC_STAGE.into(),
-        steps: model.step - first_step,
-        budget: RADIUS_ITERATIONS as u64 * iteration_steps + SERVO_HOLD_STEPS,
-        converged: error <= tolerance,
-        reached: error / sigma0.max(1.0),
-        target: tolerance / sigma0.max(1.0),
-    }
-}
-
 /// Makes every contact within the installation gap a flat-jointed interface, bonded, slit or
 /// gapped at random in the scene's fractions, strengths drawn per interface; returns the bonded
 /// ones.
@@ -666,36 +534,6 @@ fn install_flat_joints(
     model.flat_joints.iter().filter(|c| c.bonded() > 0).count()
 }
 
-/// Cycles until the kinetic energy is below `ratio` × the strain energy (checked every 100 steps,
-/// at least 200 steps), or `max_steps`; says how it ended.
-fn settle(
-    model: &mut Model,
-    solver: &mut Solver,
-    stage: String,
-    ratio: f64,
-    max_steps: u64,
-) -> StageEnd {
-    let mut steps = 0;
-    let at_rest = |m: &Model| m.particles.kinetic_energy() <= ratio * m.strain_energy();
-    while steps < max_steps {
-        for _ in 0..100 {
-            solver.step(model);
-        }
-        steps += 100;
-        if steps >= 200 && at_rest(model) {
-            break;
-        }
-    }
-    StageEnd {
-        stage,
-        steps,
-        budget: max_steps,
-        converged: at_rest(model),
-        reached: model.particles.kinetic_energy() / model.strain_energy(),
-        target: ratio,
-    }
-}
-
 /// Brings each platen that stands clear of the specimen down (or up) to touch its nearest
 /// particle, as a lab test's seating load does; true if one moved. A square specimen leaves
 /// genesis pressed between its platens and never needs it. A Brazilian disc can: the grain that
@@ -724,15 +562,6 @@ fn seat_platens(model: &mut Model) -> bool {
     moved
 }
 
-/// The corners of the genesis box (the four walls), m.
-fn box_corners(model: &Model) -> (DVec2, DVec2) {
-    let c = |r| model.wall(r).map(|w: &Wall| w.coordinate()).unwrap_or(0.0);
-    (
-        DVec2::new(c(WallRole::Left), c(WallRole::BottomPlaten)),
-        DVec2::new(c(WallRole::Right), c(WallRole::TopPlaten)),
-    )
-}
-
 /// The smooth-joint law of a scene's joints, SI units.
 pub fn joint_law(spec: &JointsSpec, material: &Material) -> JointLaw {
     let (tensile, cohesion) = spec.strengths_mpa(material);
@@ -745,18 +574,6 @@ pub fn joint_law(spec: &JointsSpec, material: &Material) -> JointLaw {
         cohesion: cohesion * MPA,
         tan_bond_friction: spec.bond_friction_deg.to_radians().tan(),
     }
-}
-
-/// The kept particles in row-major order of a grid of square cells of side `cell`.
-fn cell_order(model: &Model, kept: &[usize], cell: f64) -> Vec<usize> {
-    let (lo, _) = model.extent();
-    let key = |i: usize| {
-        let p = model.particles.body[i].pos - lo;
-        ((p.y / cell) as u64, (p.x / cell) as u64, i)
-    };
-    let mut order = kept.to_vec();
-    order.sort_by_key(|&i| key(i));
-    order
 }
 
 #[cfg(test)]

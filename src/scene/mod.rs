@@ -23,7 +23,7 @@ pub use loading::{Loading, TestKind, BRAZILIAN_STOP_FRACTION};
 pub use rock_mass::{
     DfnSpec, Distribution, DistributionKind, FractureSet, JointsSpec, LayeredSpec,
 };
-pub use specimen::{FlatJointSpec, Material, SolverSpec, SpecimenSpec};
+pub use specimen::{FlatJointSpec, Floaters, Material, SolverSpec, SpecimenSpec};
 pub use studies::{ResolutionCheck, RevCriteria, RevSpec, SweepSpec};
 pub use validate::RANGES;
 

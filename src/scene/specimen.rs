@@ -1,5 +1,6 @@
 //! The specimen, its material and the solver settings.
 
+pub use crate::dem::bonds::BondRadius;
 use serde::{Deserialize, Serialize};
 
 /// Specimen geometry and the PFC-style genesis procedure.
@@ -20,8 +21,12 @@ pub struct SpecimenSpec {
     pub porosity: f64,
     /// Isotropic stress installed by the wall servo before bonding, MPa. Default 0.1.
     pub isotropic_stress_mpa: f64,
-    /// Particles with fewer contacts than this are removed before bonding. Default 3.
+    /// Particles with fewer contacts than this (walls included) are floaters. Default 3.
     pub min_contacts: usize,
+    /// What genesis does with the floaters before bonding: `Remove` them, or `Enlarge` them in
+    /// place until they touch `min_contacts` neighbours (PFC's floater elimination; it fills
+    /// their cages, so the final porosity comes close to `porosity`). Default Remove.
+    pub floaters: Floaters,
     /// Particle normal stiffness used while the packing is made, N/m; `None` takes the
     /// material's. The packing depends on it (through the dynamics of genesis), not on the
     /// strengths; calibration fixes it so that every iteration, and the calibrated scene, test
@@ -64,6 +69,16 @@ impl SpecimenSpec {
     }
 }
 
+/// What genesis does with the floaters (`specimen.floaters`).
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq)]
+pub enum Floaters {
+    /// Taken out of the packing: their cages stay empty.
+    Remove,
+    /// Grown in place until they touch enough neighbours; any still loose after
+    /// `lab_test::packing`'s rounds are removed.
+    Enlarge,
+}
+
 impl Default for SpecimenSpec {
     fn default() -> Self {
         Self {
@@ -75,6 +90,7 @@ impl Default for SpecimenSpec {
             porosity: 0.1437,
             isotropic_stress_mpa: 0.1,
             min_contacts: 3,
+            floaters: Floaters::Remove,
             genesis_kn_n_per_m: None,
         }
     }
@@ -93,8 +109,8 @@ pub struct Material {
     pub kn_over_ks: f64,
     /// Coulomb friction coefficient μ between particles. Default 0.8 (Table 1).
     pub friction: f64,
-    /// Contact-bond normal (tensile) strength, mean, MPa, over the section 2·min(R1,R2)·t.
-    /// Default 100 (Table 1).
+    /// Contact-bond normal (tensile) strength, mean, MPa, over the section 2·R̄·t (R̄ from
+    /// `bond_radius`). Default 100 (Table 1).
     pub bond_normal_mean_mpa: f64,
     /// Contact-bond normal strength, standard deviation, MPa. Default 25 (Table 1).
     pub bond_normal_sd_mpa: f64,
@@ -102,6 +118,9 @@ pub struct Material {
     pub bond_shear_mean_mpa: f64,
     /// Contact-bond shear strength, standard deviation, MPa. Default 30 (Table 1).
     pub bond_shear_sd_mpa: f64,
+    /// The radius R̄ of the bond section 2·R̄·t: `Min` (the pair's smaller radius) or `Mean`
+    /// (their mean: sections 9 % larger on average for radii uniform over Rmax/Rmin = 1.66). Default Min.
+    pub bond_radius: BondRadius,
     /// Wall (platen) normal stiffness, N/m; `None` takes the particle kn. Default None.
     pub wall_kn_n_per_m: Option<f64>,
     /// Friction coefficient between particles and platens. Default 0.0 (frictionless platens).
@@ -169,6 +188,7 @@ impl Default for Material {
             bond_shear_sd_mpa: 30.0,
             wall_kn_n_per_m: None,
             platen_friction: 0.0,
+            bond_radius: BondRadius::Min,
             flat_joint: None,
         }
     }
