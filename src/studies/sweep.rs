@@ -50,7 +50,17 @@ pub fn with_field(scene: &Scene, field: &str, value: f64, file: &str) -> Result<
     if node.is_object() || node.is_array() {
         return Err(invalid("the swept field must be a number".into()));
     }
-    *node = serde_json::json!(value);
+    // A whole-number field (a seed, a count) takes a whole value as an integer.
+    let integral = node.is_u64() || node.is_i64();
+    *node = if integral && value.fract() == 0.0 && value.abs() < 2f64.powi(53) {
+        if value >= 0.0 {
+            serde_json::json!(value as u64)
+        } else {
+            serde_json::json!(value as i64)
+        }
+    } else {
+        serde_json::json!(value)
+    };
     let mut varied: Scene = serde_json::from_value(tree)
         .map_err(|e| invalid(format!("cannot take the value {value}: {e}")))?;
     varied.sweep = None;
@@ -266,5 +276,17 @@ mod tests {
         );
         let e = with_field(&base, "specimen.porosity", 2.0, "t.ron").unwrap_err();
         assert!(e.to_string().contains("specimen.porosity"), "{e}");
+    }
+
+    /// Seeds and counts are whole numbers: a sweep over them takes whole values and refuses a
+    /// fraction, naming the field.
+    #[test]
+    fn a_whole_number_field_is_swept_with_whole_values() {
+        let base = Scene::from_ron_str("Scene(version: 1)", "t.ron").unwrap();
+        assert_eq!(with_field(&base, "seed", 4.0, "t.ron").unwrap().seed, 4);
+        let s = with_field(&base, "specimen.min_contacts", 2.0, "t.ron").unwrap();
+        assert_eq!(s.specimen.min_contacts, 2);
+        let e = with_field(&base, "seed", 1.5, "t.ron").unwrap_err();
+        assert!(e.to_string().contains("seed"), "{e}");
     }
 }
