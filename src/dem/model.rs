@@ -148,19 +148,23 @@ impl Model {
         count
     }
 
-    /// The coordination number: particle–particle contacts that touch or are bonded, per
-    /// particle (walls not counted), 2·contacts / particles.
-    pub fn mean_coordination(&self) -> f64 {
+    /// The particle–particle contacts that touch or are bonded (walls not counted): grain
+    /// contacts (flat-jointed ones included) and joint contacts.
+    pub fn contact_census(&self) -> ContactCensus {
         let grain = (0..self.contacts.len())
             .filter(|&k| self.is_active(k))
-            .count();
+            .count()
+            + self.flat_joints.iter().filter(|c| c.is_active()).count();
         let joint = self
             .joint_contacts
             .iter()
-            .filter(|c| c.transmitted() != (0.0, 0.0))
+            .filter(|c| c.bonded || c.transmitted() != (0.0, 0.0))
             .count();
-        let flat = self.flat_joints.iter().filter(|c| c.is_active()).count();
-        2.0 * (grain + joint + flat) as f64 / self.particles.len().max(1) as f64
+        ContactCensus {
+            grain,
+            joint,
+            particles: self.particles.len(),
+        }
     }
 
     /// Elastic energy stored in the contact springs (grains and walls), J.
@@ -283,5 +287,30 @@ impl Model {
             hi = hi.max(b.pos + DVec2::splat(*r));
         }
         (lo, hi)
+    }
+}
+
+/// How many particle–particle contacts touch (`Model::contact_census`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactCensus {
+    pub grain: usize,
+    pub joint: usize,
+    pub particles: usize,
+}
+
+impl ContactCensus {
+    /// The coordination number, 2·contacts / particles.
+    pub fn coordination(&self) -> f64 {
+        2.0 * (self.grain + self.joint) as f64 / self.particles.max(1) as f64
+    }
+
+    /// The share of the contacts that lie across a joint.
+    pub fn joint_fraction(&self) -> f64 {
+        let all = self.grain + self.joint;
+        if all == 0 {
+            0.0
+        } else {
+            self.joint as f64 / all as f64
+        }
     }
 }

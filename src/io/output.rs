@@ -277,6 +277,9 @@ pub struct RunSummary {
     pub young_gpa: f64,
     #[serde(deserialize_with = "nan_if_null")]
     pub young_secant_gpa: f64,
+    /// The tangent over 70–95 % of the peak (`CompressionResults::young_upper`).
+    #[serde(default, deserialize_with = "nan_if_null")]
+    pub young_upper_gpa: f64,
     #[serde(deserialize_with = "nan_if_null")]
     pub poisson: f64,
     pub cis_mpa: Option<f64>,
@@ -316,6 +319,9 @@ pub struct RunSummary {
     /// Particle–particle contacts per particle once bonded.
     #[serde(default, deserialize_with = "nan_if_null")]
     pub coordination: f64,
+    /// Share of the touching (or bonded) contacts that lie across a joint.
+    #[serde(default, deserialize_with = "nan_if_null")]
+    pub joint_contact_fraction: f64,
     #[serde(deserialize_with = "nan_if_null")]
     pub width_m: f64,
     #[serde(deserialize_with = "nan_if_null")]
@@ -397,6 +403,7 @@ pub fn summary(scene: &Scene, out: &JobOutcome, wall_s: f64) -> RunSummary {
             .then_some(scene.loading.confining_stress_mpa),
         young_gpa: r.young_tangent / 1e9,
         young_secant_gpa: r.young_secant / 1e9,
+        young_upper_gpa: r.young_upper / 1e9,
         poisson: r.poisson,
         cis_mpa: r.cis.map(|v| v / MPA),
         cds_mpa: r.cds.map(|v| v / MPA),
@@ -421,6 +428,7 @@ pub fn summary(scene: &Scene, out: &JobOutcome, wall_s: f64) -> RunSummary {
         packing_porosity: out.specimen.packing_porosity,
         target_porosity: Some(scene.specimen.porosity),
         coordination: out.specimen.coordination,
+        joint_contact_fraction: out.specimen.joint_contact_fraction,
         width_m: out.specimen.width,
         height_m: out.specimen.height,
         steps: out.record.steps,

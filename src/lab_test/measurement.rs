@@ -4,7 +4,10 @@
 //! - UCS: the peak axial stress.
 //! - E (tangent): least-squares slope of stress against axial strain over the pre-peak points
 //!   between 40 % and 60 % of UCS — the tangent at 50 % (ISRM). E (secant): σ/ε at the first point
-//!   where the stress reaches 50 % of UCS.
+//!   where the stress reaches 50 % of UCS. E (upper tangent): the least-squares slope over the
+//!   pre-peak points between 70 % and 95 % of UCS, where slip on joints and cracking soften the
+//!   curve that the 40–60 % tangent still sees elastic (a second reading of "the modulus" for
+//!   jointed specimens; which one a study plots is named on its axis).
 //! - Poisson's ratio: −dε_lat/dε_ax over the same window as the tangent modulus.
 //! - Crack-initiation stress CIS (the seed paper's definition): the axial stress at which the
 //!   crack count reaches 10 % of the count at the peak.
@@ -38,6 +41,9 @@ pub struct CompressionResults {
     pub young_tangent: f64,
     /// Secant Young's modulus at 50 % UCS, Pa.
     pub young_secant: f64,
+    /// Tangent over 70–95 % of UCS before the peak, Pa (NaN with fewer than three points there).
+    #[serde(default = "f64_nan")]
+    pub young_upper: f64,
     pub poisson: f64,
     /// Crack-initiation stress, Pa (None without cracks before the peak).
     pub cis: Option<f64>,
@@ -55,6 +61,10 @@ pub struct CompressionResults {
     pub ae_windows: Vec<AeWindow>,
     pub platen_imbalance_max: f64,
     pub energy_ratio_max: f64,
+}
+
+fn f64_nan() -> f64 {
+    f64::NAN
 }
 
 /// Stress at a step, interpolated in the recorded curve.
@@ -152,6 +162,16 @@ pub fn analyse(record: &TestRecord) -> CompressionResults {
             .map(|r| (r.strain_axial, r.strain_lateral))
             .collect::<Vec<_>>(),
     );
+    let upper: Vec<(f64, f64)> = pre
+        .iter()
+        .filter(|r| r.stress >= 0.7 * ucs && r.stress <= 0.95 * ucs)
+        .map(|r| (r.strain_axial, r.stress))
+        .collect();
+    let young_upper = if upper.len() >= 3 {
+        slope(&upper)
+    } else {
+        f64::NAN
+    };
     let young_secant = pre
         .iter()
         .find(|r| r.stress >= 0.5 * ucs)
@@ -202,6 +222,7 @@ pub fn analyse(record: &TestRecord) -> CompressionResults {
         peak_strain: peak_row.map(|r| r.strain_axial).unwrap_or(0.0),
         young_tangent,
         young_secant,
+        young_upper,
         poisson,
         cis,
         cds,

@@ -68,9 +68,12 @@ pub struct Specimen {
     #[serde(default)]
     pub packing_porosity: Option<f64>,
     /// The coordination number once bonded: particle–particle contacts per particle
-    /// (`Model::mean_coordination`).
+    /// (`Model::contact_census`).
     #[serde(default)]
     pub coordination: f64,
+    /// The share of the touching (or bonded) contacts that lie across a joint, once bonded.
+    #[serde(default)]
+    pub joint_contact_fraction: f64,
     /// Particles removed as floaters.
     pub floaters_removed: usize,
     /// Floaters grown in place until they touched enough neighbours (`specimen.floaters`).
@@ -345,7 +348,7 @@ pub fn build(scene: &Scene, progress: &mut dyn FnMut(GenesisStage)) -> (Specimen
     for wall in &mut model.walls {
         wall.law = wall_law_of(1.0);
     }
-    let coordination = model.mean_coordination();
+    let census = model.contact_census();
 
     let (corner_lo, corner_hi) = box_corners(&model);
     let (left, bottom) = (corner_lo.x, corner_lo.y);
@@ -413,7 +416,8 @@ pub fn build(scene: &Scene, progress: &mut dyn FnMut(GenesisStage)) -> (Specimen
             right_gauge,
             porosity,
             packing_porosity,
-            coordination,
+            coordination: census.coordination(),
+            joint_contact_fraction: census.joint_fraction(),
             floaters_removed,
             floaters_enlarged,
             bonds,

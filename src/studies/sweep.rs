@@ -113,7 +113,7 @@ impl SweepRow {
     }
 }
 
-const SWEEP_COLUMNS: [&str; 11] = [
+const SWEEP_COLUMNS: [&str; 15] = [
     "ucs_mpa",
     "young_gpa",
     "cis_mpa",
@@ -125,6 +125,10 @@ const SWEEP_COLUMNS: [&str; 11] = [
     "cracks_joint_shear",
     "joint_crack_fraction",
     "particles",
+    "young_secant_gpa",
+    "young_upper_gpa",
+    "coordination",
+    "packing_porosity",
 ];
 
 /// `sweep.csv`: scenario, the swept field, then the results of each scenario.
@@ -220,7 +224,7 @@ pub fn write_sweep_pictures(
         &[
             series("ucs_mpa", "UCS", "MPa"),
             series("cis_mpa", "CIS", "MPa"),
-            series("young_gpa", "E", "GPa"),
+            series("young_gpa", "E (tangent 40–60 %)", "GPa"),
         ],
     )?;
     let mut loaded = Vec::new();

@@ -222,9 +222,21 @@ pub struct RevRow {
     pub orientation_deg: f64,
     pub realisation: usize,
     pub particles: usize,
+    /// The 40–60 % tangent (the study's E).
     pub young_gpa: f64,
     pub ucs_mpa: f64,
     pub cis_mpa: f64,
+    /// The secant at 50 % and the tangent over 70–95 % of the peak, the other readings of E.
+    #[serde(default)]
+    pub young_secant_gpa: f64,
+    #[serde(default)]
+    pub young_upper_gpa: f64,
+    /// Share of the contacts across joints, and contacts per particle: how far the specimen
+    /// is still rock at its resolution.
+    #[serde(default)]
+    pub joint_contact_fraction: f64,
+    #[serde(default)]
+    pub coordination: f64,
     pub cracks_tensile: usize,
     pub cracks_shear: usize,
     pub cracks_joint_tensile: usize,
@@ -455,6 +467,10 @@ mod tests {
             young_gpa: 1.0,
             ucs_mpa: ucs,
             cis_mpa: ucs / 2.0,
+            young_secant_gpa: 1.0,
+            young_upper_gpa: 1.0,
+            joint_contact_fraction: 0.0,
+            coordination: 4.0,
             cracks_tensile: 0,
             cracks_shear: 0,
             cracks_joint_tensile: 0,

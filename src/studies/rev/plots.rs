@@ -8,6 +8,9 @@ use crate::scene::{RevSpec, Scene};
 use plotters::prelude::*;
 use std::path::Path;
 
+/// The panel of E names the reading drawn: the 40–60 % tangent (rev.csv has the others).
+const E_TANGENT: &str = "E (tangent 40–60 %)";
+
 type Result<T, E = PlotError> = std::result::Result<T, E>;
 
 /// One property of the REV study: every sample (size, value, orientation index) and the mean ±
@@ -251,7 +254,7 @@ pub fn write_study_plots(
     };
     let panels: Vec<RevPanel> = props
         .iter()
-        .zip([("E", "GPa"), ("UCS", "MPa"), ("CIS", "MPa")])
+        .zip([(E_TANGENT, "GPa"), ("UCS", "MPa"), ("CIS", "MPa")])
         .map(|(p, (name, unit))| RevPanel {
             name,
             unit,
@@ -259,7 +262,7 @@ pub fn write_study_plots(
                 .iter()
                 .map(|r| {
                     let v = match name {
-                        "E" => r.young_gpa,
+                        E_TANGENT => r.young_gpa,
                         "UCS" => r.ucs_mpa,
                         _ => r.cis_mpa,
                     };
@@ -291,11 +294,11 @@ pub fn write_study_plots(
         )?;
     }
     if let Some(res) = &spec.resolution {
-        let panels: Vec<RevPanel> = [("E", "GPa"), ("UCS", "MPa"), ("CIS", "MPa")]
+        let panels: Vec<RevPanel> = [(E_TANGENT, "GPa"), ("UCS", "MPa"), ("CIS", "MPa")]
             .into_iter()
             .map(|(name, unit)| {
                 let get = |r: &RevRow| match name {
-                    "E" => r.young_gpa,
+                    E_TANGENT => r.young_gpa,
                     "UCS" => r.ucs_mpa,
                     _ => r.cis_mpa,
                 };
