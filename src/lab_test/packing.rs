@@ -30,7 +30,8 @@ pub struct StageEnd {
     /// Whether the stage met its criterion (`reached` ≤ `target`) within its budget.
     pub converged: bool,
     /// The stage's measure at its end: kinetic / strain energy for the settling stages, the
-    /// mean-stress error |σ − σ0| / σ0 for the isotropic stress.
+    /// mean-stress error |σ − σ0| / σ0 for the isotropic stress, the particles still loose for
+    /// the floater enlargement.
     pub reached: f64,
     pub target: f64,
 }
