@@ -3,7 +3,7 @@
 use glam::DVec2;
 use rockdem::dem::bonds::CrackKind;
 use rockdem::dem::contacts::LinearLaw;
-use rockdem::dem::joints::{Joint, JointLaw};
+use rockdem::dem::joints::{Joint, JointLaw, JointReading};
 use rockdem::dem::model::Model;
 use rockdem::dem::particles::Particles;
 use rockdem::dem::solver::{Solver, TimeStep};
@@ -21,6 +21,7 @@ fn law(friction: f64) -> JointLaw {
         tensile_strength: 1e12,
         cohesion: 1e12,
         tan_bond_friction: 0.0,
+        reading: JointReading::Smooth,
     }
 }
 
@@ -196,4 +197,54 @@ fn a_bonded_joint_breaks_in_shear_at_cohesion_plus_friction() {
     drive(&mut m, &mut s, DVec2::new(1e-1, 0.0), 10);
     let c = m.joint_contacts[0];
     assert!((c.shear_force.abs() / (0.5 * c.normal_force) - 1.0).abs() < 1e-12);
+}
+
+/// The weak-plane reading of the same contact: pressing the upper disk straight down across the
+/// 30° joint acts along the centre line (vertical) as an ordinary contact does, with the joint's
+/// stiffness, ΔFn = kn·A·|v|·t and no shear; and sliding the disk sideways over the horizontal
+/// joint, its normal force changes as it rides over (it does not keep Fn as the smooth joint
+/// does), while its shear force stays within μ·Fn.
+#[test]
+fn the_weak_plane_reading_acts_along_the_centre_line() {
+    let weak = |friction| JointLaw {
+        reading: JointReading::WeakPlane,
+        ..law(friction)
+    };
+    let angle = 30f64.to_radians();
+    let (mut m, mut s) = pair_across(
+        angle,
+        DVec2::new(0.0, -0.0099),
+        DVec2::new(0.0, 0.0099),
+        weak(10.0),
+    );
+    let start = m.joint_contacts[0];
+    assert!(
+        (start.normal - DVec2::Y).length() < 1e-15,
+        "{:?}",
+        start.normal
+    );
+    let v = DVec2::new(0.0, -1e-3);
+    let steps = 1000;
+    drive(&mut m, &mut s, v, steps);
+    let c = m.joint_contacts[0];
+    let dfn = KN_AREA * c.area * 1e-3 * steps as f64 * DT;
+    assert!(
+        ((c.normal_force - start.normal_force) / dfn - 1.0).abs() < 1e-9,
+        "ΔFn {} vs {dfn}",
+        c.normal_force - start.normal_force
+    );
+    assert!(c.shear_force.abs() < 1e-9 * dfn, "Fs {}", c.shear_force);
+
+    let p1 = DVec2::new(0.006, 0.009);
+    let (mut m, mut s) = pair_across(0.0, DVec2::new(0.0, -0.009), p1, weak(0.5));
+    drive(&mut m, &mut s, DVec2::new(0.0, -1.0), 1);
+    let fn0 = m.joint_contacts[0].normal_force;
+    drive(&mut m, &mut s, DVec2::new(-1.0, 0.0), 2000);
+    let c = m.joint_contacts[0];
+    assert!(
+        (c.normal_force - fn0).abs() > 0.1 * fn0,
+        "Fn {fn0} -> {}",
+        c.normal_force
+    );
+    assert!(c.shear_force.abs() <= 0.5 * c.normal_force * (1.0 + 1e-12));
 }

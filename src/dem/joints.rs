@@ -18,6 +18,13 @@
 //!   |Fs| ≤ μ·Fn, and sliding by δ pushes the faces apart by δ·tan ψ (dilation ψ), which adds
 //!   kn·A·δ·tan ψ to Fn.
 //!
+//! The **weak-plane reading** (`JointReading::WeakPlane`) is the same law with n the current
+//! centre line of the two particles instead of the joint normal, and no dilation: the contact
+//! across a joint is then an ordinary contact that carries the joint's stiffness, strengths and
+//! friction — the reading of the seed paper's Table 2 (PFC2D 3.10, which has no smooth joint,
+//! quotes joint strengths as contact bonds). Grains then ride over one another across the joint
+//! instead of sliding along it (docs/joints.md compares the two).
+//!
 //! The force acts at the contact point on the centre line (as every PFC contact), so it also
 //! turns the particles. A contact made across a joint starts from the force it would have had as
 //! an ordinary contact, resolved on the joint normal, so installing joints does not jolt the
@@ -95,6 +102,20 @@ pub struct JointLaw {
     pub cohesion: f64,
     /// tan of the bond friction angle φb.
     pub tan_bond_friction: f64,
+    /// Which way the law reads a contact across a joint.
+    #[serde(default)]
+    pub reading: JointReading,
+}
+
+/// How a contact across a joint acts (`joints.model` in a scene).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum JointReading {
+    /// Along the joint's normal and tangent: the faces slide along the joint plane (Mas Ivars et
+    /// al. 2011).
+    #[default]
+    Smooth,
+    /// Along the particles' centre line, as an ordinary contact with the joint's properties.
+    WeakPlane,
 }
 
 /// A contact across a joint, with its history.
@@ -162,6 +183,11 @@ pub fn smooth_joint(
     let arm_i = ri - 0.5 * overlap;
     let arm_j = rj - 0.5 * overlap;
     let v = (bj.vel - bi.vel) - perp(line) * (bj.spin * arm_j + bi.spin * arm_i);
+    let weak_plane = law.reading == JointReading::WeakPlane;
+    if weak_plane {
+        // The shear force is a scalar along the tangent, so it turns with the contact.
+        c.normal = line;
+    }
     let n = c.normal;
     let t = perp(n);
     let a = c.area;
@@ -188,8 +214,10 @@ pub fn smooth_joint(
         let excess = c.shear_force.abs() - limit;
         if excess > 0.0 {
             c.shear_force = limit.copysign(c.shear_force);
-            let slip = excess / (law.ks * a);
-            c.normal_force += law.kn * a * slip * law.tan_dilation;
+            if !weak_plane {
+                let slip = excess / (law.ks * a);
+                c.normal_force += law.kn * a * slip * law.tan_dilation;
+            }
         }
     }
     let f = n * c.normal_force + t * c.shear_force;

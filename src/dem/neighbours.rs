@@ -111,9 +111,13 @@ pub(crate) fn merge_history(
             return None;
         }
         let (pi, pj) = (p.body[i as usize].pos, p.body[j as usize].pos);
-        let (k, normal) = joint_between(&model.joints, pi, pj)?;
+        let (k, joint_normal) = joint_between(&model.joints, pi, pj)?;
         let (ri, rj) = (p.radius[i as usize], p.radius[j as usize]);
         let g = Geometry::of(pi, ri, pj, rj)?;
+        let weak_plane = model
+            .joint_law
+            .is_some_and(|l| l.reading == crate::dem::joints::JointReading::WeakPlane);
+        let normal = if weak_plane { g.normal } else { joint_normal };
         let area = crate::dem::bonds::bond_section(ri, rj, p.thickness);
         let kn = model.joint_law.map(|l| l.kn * area).unwrap_or(model.law.kn);
         // Start from the normal force the ordinary contact would carry, resolved on the joint

@@ -577,6 +577,7 @@ pub fn joint_law(spec: &JointsSpec, material: &Material) -> JointLaw {
         tensile_strength: tensile * MPA,
         cohesion: cohesion * MPA,
         tan_bond_friction: spec.bond_friction_deg.to_radians().tan(),
+        reading: spec.model,
     }
 }
 

@@ -21,7 +21,7 @@ mod validate;
 pub use effects::{Clusters, Effects, Microcracks};
 pub use loading::{Loading, TestKind, BRAZILIAN_STOP_FRACTION};
 pub use rock_mass::{
-    DfnSpec, Distribution, DistributionKind, FractureSet, JointsSpec, LayeredSpec,
+    DfnSpec, Distribution, DistributionKind, FractureSet, JointReading, JointsSpec, LayeredSpec,
 };
 pub use specimen::{FlatJointSpec, Floaters, Material, SolverSpec, SpecimenSpec};
 pub use studies::{ResolutionCheck, RevCriteria, RevSpec, SweepSpec};

@@ -2,6 +2,7 @@
 //! from field statistics (the distributions of the seed paper's Table 3).
 
 use super::Material;
+pub use crate::dem::joints::JointReading;
 use rand::Rng;
 use rand_distr::{Distribution as _, Exp, LogNormal, Normal};
 use serde::{Deserialize, Serialize};
@@ -48,6 +49,11 @@ impl DfnSpec {
 pub struct JointsSpec {
     /// A set of parallel joints across the whole specimen. Default None.
     pub layered: Option<LayeredSpec>,
+    /// How a contact across a joint acts: `Smooth` (a smooth joint, along the joint plane; Mas
+    /// Ivars et al. 2011) or `WeakPlane` (an ordinary contact along the particles' centre line
+    /// carrying the joint's stiffness, strengths and friction: the contact-bond reading of
+    /// Table 2; no dilation). Default Smooth.
+    pub model: JointReading,
     /// Joint normal stiffness per unit area of the contact section, Pa/m. Default 2.07e13: Table
     /// 2's 28e9 N/m read as Table 1's is (a particle stiffness, two in series: 14e9 N/m per
     /// contact, as stiff as a rock contact), over the mean section 2·min(R1,R2)·t ≈ 6.75e-4 m²
@@ -74,6 +80,7 @@ impl Default for JointsSpec {
     fn default() -> Self {
         Self {
             layered: None,
+            model: JointReading::Smooth,
             normal_stiffness_pa_per_m: 2.07e13,
             shear_stiffness_pa_per_m: 2.07e13,
             friction: 0.5,

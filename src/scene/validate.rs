@@ -354,6 +354,13 @@ impl Scene {
                 "must lie in [0, 90)",
             );
         }
+        if j.model == crate::dem::joints::JointReading::WeakPlane && j.dilation_deg != 0.0 {
+            return bad(
+                "joints.dilation_deg",
+                format!("{}", j.dilation_deg),
+                "must be 0 with joints.model: WeakPlane (an ordinary contact has no dilation; its roughness is the grains')",
+            );
+        }
         non_negative("joints.normal_strength_mpa", j.normal_strength_mpa)?;
         non_negative("joints.shear_strength_mpa", j.shear_strength_mpa)?;
         if !(0.0..90.0).contains(&j.bond_friction_deg) {
