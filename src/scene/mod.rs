@@ -140,6 +140,31 @@ mod tests {
         assert_eq!(s.loading.stop_fraction, 0.7);
     }
 
+    /// The genesis and joint-reading options take their documented defaults and their other
+    /// values; a weak plane with a dilation is refused, naming the field.
+    #[test]
+    fn genesis_and_joint_reading_options_parse_and_a_dilating_weak_plane_is_refused() {
+        let s = Scene::from_ron_str("Scene(version: 1)", "min.ron").unwrap();
+        assert_eq!(s.specimen.floaters, Floaters::Remove);
+        assert_eq!(s.material.bond_radius, specimen::BondRadius::Min);
+        assert_eq!(s.joints.model, JointReading::Smooth);
+        let s = Scene::from_ron_str(
+            "Scene(version: 1, specimen: (floaters: Enlarge), material: (bond_radius: Mean), \
+             joints: (model: WeakPlane))",
+            "opt.ron",
+        )
+        .unwrap();
+        assert_eq!(s.specimen.floaters, Floaters::Enlarge);
+        assert_eq!(s.material.bond_radius, specimen::BondRadius::Mean);
+        assert_eq!(s.joints.model, JointReading::WeakPlane);
+        let e = Scene::from_ron_str(
+            "Scene(version: 1, joints: (model: WeakPlane, dilation_deg: 5.0))",
+            "wp.ron",
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("joints.dilation_deg"), "{e}");
+    }
+
     #[test]
     fn a_scene_survives_a_round_trip_through_ron() {
         let mut s = Scene::from_ron_str("Scene(version: 1)", "min.ron").unwrap();
