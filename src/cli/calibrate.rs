@@ -38,7 +38,7 @@ pub struct CalibrateCommand {
     /// Packings (seeds) each iteration's values are the mean of: more seeds, less noise.
     #[arg(long, default_value_t = 1)]
     pub seeds: usize,
-    /// Programme run at the same time.
+    /// Programmes run at the same time.
     #[arg(long, default_value_t = 2)]
     pub parallel: usize,
 }

@@ -118,25 +118,32 @@ impl Model {
             + self.flat_joints.iter().filter(|c| c.bonded() > 0).count()
     }
 
+    /// The particle pairs in contact — touching (any gap closed) or bonded — with whether the
+    /// pair lies across a joint: grain contacts, flat-jointed ones and joint contacts.
+    fn pairs_in_contact(&self) -> impl Iterator<Item = (u32, u32, bool)> + '_ {
+        let grain = (0..self.contacts.len())
+            .filter(|&k| self.is_active(k))
+            .map(|k| (self.contacts[k].i, self.contacts[k].j, false));
+        let joint = self
+            .joint_contacts
+            .iter()
+            .filter(|c| c.bonded || c.transmitted() != (0.0, 0.0))
+            .map(|c| (c.i, c.j, true));
+        let flat = self
+            .flat_joints
+            .iter()
+            .filter(|c| c.is_active())
+            .map(|c| (c.i, c.j, false));
+        grain.chain(joint).chain(flat)
+    }
+
     /// Contacts that touch or are bonded, per particle, walls included.
     pub fn coordination(&self) -> Vec<usize> {
         let p = &self.particles;
         let mut count = vec![0usize; p.len()];
-        for k in 0..self.contacts.len() {
-            if self.is_active(k) {
-                count[self.contacts[k].i as usize] += 1;
-                count[self.contacts[k].j as usize] += 1;
-            }
-        }
-        for c in &self.joint_contacts {
-            if c.transmitted() != (0.0, 0.0) {
-                count[c.i as usize] += 1;
-                count[c.j as usize] += 1;
-            }
-        }
-        for c in self.flat_joints.iter().filter(|c| c.is_active()) {
-            count[c.i as usize] += 1;
-            count[c.j as usize] += 1;
+        for (i, j, _) in self.pairs_in_contact() {
+            count[i as usize] += 1;
+            count[j as usize] += 1;
         }
         for (i, c) in count.iter_mut().enumerate() {
             *c += self
@@ -151,15 +158,14 @@ impl Model {
     /// The particle–particle contacts that touch or are bonded (walls not counted): grain
     /// contacts (flat-jointed ones included) and joint contacts.
     pub fn contact_census(&self) -> ContactCensus {
-        let grain = (0..self.contacts.len())
-            .filter(|&k| self.is_active(k))
-            .count()
-            + self.flat_joints.iter().filter(|c| c.is_active()).count();
-        let joint = self
-            .joint_contacts
-            .iter()
-            .filter(|c| c.bonded || c.transmitted() != (0.0, 0.0))
-            .count();
+        let (mut grain, mut joint) = (0, 0);
+        for (_, _, across) in self.pairs_in_contact() {
+            if across {
+                joint += 1;
+            } else {
+                grain += 1;
+            }
+        }
         ContactCensus {
             grain,
             joint,

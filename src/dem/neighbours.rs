@@ -106,6 +106,10 @@ pub(crate) fn merge_history(
     let mut joint = Vec::with_capacity(old_joint.len() + 16);
     let (mut a, mut b) = (0, 0);
     let p = &model.particles;
+    // Under the weak-plane reading a contact across a joint acts along its centre line.
+    let weak_plane = model
+        .joint_law
+        .is_some_and(|l| l.reading == crate::dem::joints::JointReading::WeakPlane);
     let classify = |i: u32, j: u32| -> Option<JointContact> {
         if model.joints.is_empty() {
             return None;
@@ -114,9 +118,6 @@ pub(crate) fn merge_history(
         let (k, joint_normal) = joint_between(&model.joints, pi, pj)?;
         let (ri, rj) = (p.radius[i as usize], p.radius[j as usize]);
         let g = Geometry::of(pi, ri, pj, rj)?;
-        let weak_plane = model
-            .joint_law
-            .is_some_and(|l| l.reading == crate::dem::joints::JointReading::WeakPlane);
         let normal = if weak_plane { g.normal } else { joint_normal };
         let area = crate::dem::bonds::bond_section(ri, rj, p.thickness);
         let kn = model.joint_law.map(|l| l.kn * area).unwrap_or(model.law.kn);

@@ -444,7 +444,7 @@ pub fn install_isotropic_stress(
         }
         solver.invalidate();
     }
-    hold_isotropic_stress(model, solver, sigma0, r_min, SERVO_HOLD_STEPS);
+    hold_isotropic_stress(model, solver, sigma0, r_min);
     StageEnd {
         stage: ISOTROPIC_STAGE.into(),
         steps: model.step - first_step,
@@ -455,15 +455,9 @@ pub fn install_isotropic_stress(
     }
 }
 
-/// Holds the isotropic stress `sigma0` on all four walls with the wall servo for `steps` steps
-/// while the assembly comes to rest, then stops the walls.
-fn hold_isotropic_stress(
-    model: &mut Model,
-    solver: &mut Solver,
-    sigma0: f64,
-    r_min: f64,
-    steps: u64,
-) {
+/// Holds the isotropic stress `sigma0` on all four walls with the wall servo for
+/// `SERVO_HOLD_STEPS` steps while the assembly comes to rest, then stops the walls.
+fn hold_isotropic_stress(model: &mut Model, solver: &mut Solver, sigma0: f64, r_min: f64) {
     let box_of = box_corners;
     let max_speed = 1e-4 * r_min / model.dt.max(1e-30);
     let servo = Servo {
@@ -483,7 +477,7 @@ fn hold_isotropic_stress(
             .collect()
     };
     let (platens, sides) = (slots_of(model, true), slots_of(model, false));
-    for _ in 0..steps {
+    for _ in 0..SERVO_HOLD_STEPS {
         let (lo, hi) = box_of(model);
         hold_walls(model, solver, &platens, hi.x - lo.x, &servo);
         hold_walls(model, solver, &sides, hi.y - lo.y, &servo);

@@ -30,7 +30,7 @@ use crate::dem::particles::Particles;
 use crate::dem::solver::{Solver, TimeStep};
 use crate::dem::walls::{Wall, WallRole};
 use crate::lab_test::packing::{
-    box_corners, cell_order, enlarge_floaters, expand, install_isotropic_stress, Budgets,
+    box_corners, cell_order, enlarge_floaters, expand, floaters, install_isotropic_stress, Budgets,
     EXPANSION_STAGES, INITIAL_RADIUS_FACTOR, ISOTROPIC_STAGE, SETTLED_ENERGY_RATIO,
 };
 pub use crate::lab_test::packing::{GenesisStage, StageEnd};
@@ -225,12 +225,12 @@ pub fn build(scene: &Scene, progress: &mut dyn FnMut(GenesisStage)) -> (Specimen
         solver.prepare(&mut model);
     }
     // Floaters out, particles renumbered in cell order.
-    let coordination = model.coordination();
-    let keep: Vec<bool> = coordination
-        .iter()
-        .map(|&c| c >= spec.min_contacts)
-        .collect();
-    let floaters_removed = keep.iter().filter(|k| !**k).count();
+    let loose = floaters(&model, spec.min_contacts);
+    let floaters_removed = loose.len();
+    let mut keep = vec![true; model.particles.len()];
+    for &i in &loose {
+        keep[i] = false;
+    }
     let kept: Vec<usize> = (0..keep.len()).filter(|&i| keep[i]).collect();
     let order = cell_order(&model, &kept, 2.0 * r_max);
     model.particles.reorder(&order);

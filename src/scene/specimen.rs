@@ -20,7 +20,7 @@ pub struct SpecimenSpec {
     /// Target 2D porosity of the expansion, 1 − Σ πR² / (W·H), in (0, 1): the radii are drawn to
     /// fill the box to it. The packing then jams at the porosity its size distribution allows
     /// (reported as `porosity` and `packing_porosity` in summary.json), which for these disks is
-    /// above 0.157 whatever the target. Default 0.1437 (Table 1).
+    /// about 0.156 or above whatever the target. Default 0.1437 (Table 1).
     pub porosity: f64,
     /// Isotropic stress installed by the wall servo before bonding, MPa. Default 0.1.
     pub isotropic_stress_mpa: f64,
