@@ -4,7 +4,7 @@
 mod cli;
 
 use clap::{Parser, Subcommand};
-use cli::{bench, calibrate, check, dfn, gap, gui, render, rev, run, sweep};
+use cli::{bench, calibrate, check, cluster, dfn, gap, gui, render, rev, run, sweep};
 use cli::{InputError, OutputFailed, PicturesMissing};
 use rockdem::lab_test::job::JobError;
 
@@ -89,6 +89,15 @@ enum Command {
     Gap(gap::GapCommand),
     /// Parse and validate a scene without running it.
     Check(check::CheckCommand),
+    /// Run one unit of a study's work list (DIR/units.json) by its index: what each task of a
+    /// Slurm job array runs (`--executor slurm` on sweep, rev, gap). A complete unit is
+    /// skipped; a half-written one is redone.
+    Unit(cluster::UnitCommand),
+    /// Carry on a study started with `--executor slurm` (the command recorded in
+    /// DIR/study.json, run again from the folder it was started in): what is complete is
+    /// merged into the study's tables, what is missing or failed is submitted again. With
+    /// --no-wait it submits and returns, as the chained collect jobs do.
+    Collect(cluster::CollectCommand),
 }
 
 fn main() {
@@ -102,19 +111,7 @@ fn main() {
             std::process::exit(1);
         }
     }
-    let quiet = cli.quiet;
-    let result = match &cli.command {
-        Command::Run(c) => c.run(quiet),
-        Command::Render(c) => c.run(),
-        Command::Calibrate(c) => c.run(quiet),
-        Command::Sweep(c) => c.run(quiet),
-        Command::Dfn(c) => c.run(),
-        Command::Rev(c) => c.run(quiet),
-        Command::Bench(c) => c.run(),
-        Command::Gui(c) => c.run(),
-        Command::Gap(c) => c.run(quiet),
-        Command::Check(c) => c.run(),
-    };
+    let result = dispatch(&cli);
     if let Err(e) = result {
         let code = match e.downcast_ref::<InputError>() {
             Some(InputError::Job(JobError::Interrupted { .. })) => 130,
@@ -127,4 +124,57 @@ fn main() {
         eprintln!("error: {}", cli::explain(&e));
         std::process::exit(code);
     }
+}
+
+fn dispatch(cli: &Cli) -> anyhow::Result<()> {
+    let quiet = cli.quiet;
+    match &cli.command {
+        Command::Run(c) => c.run(quiet),
+        Command::Render(c) => c.run(),
+        Command::Calibrate(c) => c.run(quiet),
+        Command::Sweep(c) => c.run(quiet),
+        Command::Dfn(c) => c.run(),
+        Command::Rev(c) => c.run(quiet),
+        Command::Bench(c) => c.run(),
+        Command::Gui(c) => c.run(),
+        Command::Gap(c) => c.run(quiet),
+        Command::Check(c) => c.run(),
+        Command::Unit(c) => c.run(),
+        Command::Collect(c) => collect(c, quiet),
+    }
+}
+
+/// The study's recorded command, parsed again and run from the folder it was started in, with
+/// this call's --no-wait.
+fn collect(c: &cluster::CollectCommand, quiet: bool) -> anyhow::Result<()> {
+    let record = cluster::read_study(&c.dir)?;
+    let argv = std::iter::once("rockdem".to_string()).chain(record.args.iter().cloned());
+    let mut study = Cli::try_parse_from(argv).map_err(|e| {
+        InputError::Executor(format!(
+            "{}: the recorded command does not parse: {e}",
+            c.dir.join(cluster::STUDY_FILE).display()
+        ))
+    })?;
+    let executor = match &mut study.command {
+        Command::Sweep(s) => &mut s.executor,
+        Command::Rev(r) => &mut r.executor,
+        Command::Gap(g) => g.executor_mut(),
+        _ => {
+            return Err(InputError::Executor(format!(
+                "{}: records a command that is not a study",
+                c.dir.join(cluster::STUDY_FILE).display()
+            ))
+            .into())
+        }
+    };
+    executor.no_wait = c.no_wait;
+    cluster::CARRIED_ON.store(true, std::sync::atomic::Ordering::Relaxed);
+    study.quiet |= quiet;
+    std::env::set_current_dir(&record.cwd).map_err(|e| {
+        InputError::Executor(format!(
+            "cannot enter {}, where the study was started: {e}",
+            record.cwd.display()
+        ))
+    })?;
+    dispatch(&study)
 }

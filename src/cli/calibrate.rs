@@ -126,6 +126,7 @@ fn cmd_calibrate(args: &CalibrateCommand, targets: Targets, quiet: bool) -> Resu
     let runner = Runner {
         dir: staging.dir.clone(),
         parallel: args.parallel,
+        cluster: None,
         progress: &progress,
     };
     let mut iteration = 0;

@@ -23,6 +23,14 @@ pub struct GapCommand {
 }
 
 impl GapCommand {
+    /// Where its runs go (the self-test's options when it is one).
+    pub fn executor_mut(&mut self) -> &mut cluster::ExecutorArgs {
+        match &mut self.action {
+            Some(GapAction::Selftest { options, .. }) => &mut options.executor,
+            None => &mut self.options.executor,
+        }
+    }
+
     pub fn run(&self, quiet: bool) -> Result<()> {
         match &self.action {
             Some(GapAction::Selftest {
@@ -117,9 +125,11 @@ pub struct GapArgs {
     /// Particles per UCS specimen, about (default 1100; the diagnosis runs ~370 programmes).
     #[arg(long)]
     particles: Option<usize>,
-    /// Programmes run at the same time (default 2).
+    /// Programmes run at the same time on this machine (default 2).
     #[arg(long)]
     parallel: Option<usize>,
+    #[command(flatten)]
+    pub executor: cluster::ExecutorArgs,
 }
 
 impl GapArgs {
@@ -143,6 +153,10 @@ impl GapArgs {
         }
         o.particles = self.particles.or(o.particles);
         o.parallel = self.parallel.unwrap_or(o.parallel).max(1);
+        o.cluster = self
+            .executor
+            .slurm()
+            .map_err(|e| InputError::Executor(format!("{e:#}")))?;
         Ok(o)
     }
 }
@@ -166,8 +180,14 @@ fn cmd_gap(
         bar.set_message(name.to_string());
     };
     prepare_output(dir)?;
-    let report = run_gap(&data, lab, &base, dir, options, &progress)?;
+    if options.cluster.is_some() {
+        cluster::record_study(dir)?;
+    }
+    let report = run_gap(&data, lab, &base, dir, options, &progress);
     bar.finish_and_clear();
+    let Some(report) = cluster::finished(report, dir)? else {
+        return Ok(());
+    };
     rockdem::studies::gap::report::write_gap(dir, &report)?;
     println!(
         "verdict: {} (confidence {:.2}); held-out χ² {:.1}{}\nreport {}",
@@ -206,8 +226,14 @@ fn cmd_gap_selftest(
         bar.set_message(name.to_string());
     };
     prepare_output(dir)?;
-    let report = rockdem::studies::gap::run_selftest(&base, dir, options, plan, &progress)?;
+    if options.cluster.is_some() {
+        cluster::record_study(dir)?;
+    }
+    let report = rockdem::studies::gap::run_selftest(&base, dir, options, plan, &progress);
     bar.finish_and_clear();
+    let Some(report) = cluster::finished(report, dir)? else {
+        return Ok(());
+    };
     rockdem::studies::gap::report::write_selftest(dir, &report)?;
     println!(
         "top-1 accuracy {:.0} % over {} scoring cases; no-effect correct {:.0} %, false positives {:.0} %, foreign → unexplained {:.0} %; held-out χ² {:.1} → {:.1}\nreport {}",

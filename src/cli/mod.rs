@@ -4,6 +4,7 @@
 pub mod bench;
 pub mod calibrate;
 pub mod check;
+pub mod cluster;
 pub mod dfn;
 pub mod gap;
 pub mod gui;
@@ -151,6 +152,8 @@ pub enum InputError {
     Seeds(usize),
     #[error("gap needs --lab LAB.ron --scene SCENE.ron --out DIR (or: gap selftest --out DIR)")]
     GapArgs,
+    #[error("{0}")]
+    Executor(String),
 }
 
 /// The output folder cannot be written (a full disk, a read-only mount, a path through a file):
@@ -260,24 +263,65 @@ fn sheet_columns(n: usize) -> usize {
     }
 }
 
-/// Runs each (name, scene) into DIR/name, `parallel` at a time, skipping those already complete
-/// (a killed study resumes), with a progress bar and one line per finished run.
+/// A line above the bar on a terminal, a plain line in a log (or with --quiet).
+fn say_above(bar: &ProgressBar, line: String) {
+    if bar.is_hidden() {
+        eprintln!("{line}");
+    } else {
+        bar.println(line);
+    }
+}
+
+/// One run of a study into DIR/name (job, then the atomic folder write).
+fn run_test_unit(dir: &Path, name: &str, scene: &Scene) -> Result<job::JobOutcome> {
+    let t = Instant::now();
+    let out = job::run(scene, &mut job::Silent)?;
+    output::write_run(&dir.join(name), scene, &out, t.elapsed().as_secs_f64())?;
+    Ok(out)
+}
+
+/// A finished run in one line (what a study prints per run).
+fn results_line(out: &job::JobOutcome, started: Instant) -> String {
+    let r = &out.results;
+    format!(
+        "UCS {:.1} MPa, E {:.2} GPa, CIS {}, cracks {}/{} matrix, {}/{} joint, {} particles ({:.0} s)",
+        r.peak_stress / MPA,
+        r.young_tangent / 1e9,
+        r.cis.map(|v| format!("{:.1} MPa", v / MPA)).unwrap_or("-".into()),
+        r.cracks_tensile,
+        r.cracks_shear,
+        r.cracks_joint_tensile,
+        r.cracks_joint_shear,
+        out.specimen.model.particles.len(),
+        started.elapsed().as_secs_f64()
+    )
+}
+
+/// Runs each (name, scene) into DIR/name, skipping those already complete (a killed study
+/// resumes), with a progress bar: `parallel` at a time here, or as a Slurm job array. Returns
+/// false when the runs were left on the cluster (--no-wait; said on stdout).
 fn run_scenarios(
     dir: &Path,
     what: &str,
     jobs: &[(String, &Scene)],
     parallel: usize,
+    cluster: Option<&rockdem::studies::cluster::Slurm>,
     quiet: bool,
-) -> Result<()> {
+) -> Result<bool> {
     use rayon::prelude::*;
+    use rockdem::studies::cluster::{units::test_complete, Dispatch, Event, Work};
     prepare_output(dir)?;
-    let complete = |name: &str| dir.join(name).join("summary.json").exists();
-    let todo: Vec<_> = jobs.iter().filter(|(n, _)| !complete(n)).collect();
+    let todo: Vec<_> = jobs.iter().filter(|(n, _)| !test_complete(dir, n)).collect();
     eprintln!(
-        "{what}: {} runs, {} already complete in {}, {parallel} at a time",
+        "{what}: {} runs, {} already complete in {}, {}",
         jobs.len(),
         jobs.len() - todo.len(),
         dir.display(),
+        if cluster.is_some() {
+            "on Slurm".to_string()
+        } else {
+            format!("{parallel} at a time")
+        }
     );
     let bar = if quiet {
         ProgressBar::hidden()
@@ -290,15 +334,34 @@ fn run_scenarios(
         )
         .expect("valid template"),
     );
+    if let Some(slurm) = cluster {
+        cluster::record_study(dir)?;
+        let work = jobs
+            .iter()
+            .map(|(name, scene)| {
+                let scene = (*scene).clone();
+                (name.clone(), Work::Test { scene })
+            })
+            .collect();
+        let progress = |e: Event| match e {
+            Event::Complete(name) => {
+                bar.inc(1);
+                bar.set_message(name.to_string());
+            }
+            Event::Again(f) => say_above(&bar, format!("{f}: submitted again")),
+        };
+        let dispatched = slurm.dispatch(dir, "runs", work, &progress);
+        bar.finish_and_clear();
+        return match dispatched? {
+            Dispatch::Complete => Ok(true),
+            Dispatch::Submitted(s) => {
+                println!("{s}; or run `rockdem collect {}`", dir.display());
+                Ok(false)
+            }
+        };
+    }
     bar.set_position((jobs.len() - todo.len()) as u64);
-    // One line per finished run: above the bar on a terminal, plain lines in a log.
-    let say = |line: String| {
-        if bar.is_hidden() {
-            eprintln!("{line}");
-        } else {
-            bar.println(line);
-        }
-    };
+    let say = |line: String| say_above(&bar, line);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(parallel)
         .thread_name(|k| format!("scenario-{k}"))
@@ -307,28 +370,11 @@ fn run_scenarios(
         todo.par_iter()
             .filter_map(|(name, scene)| {
                 let t = Instant::now();
-                let run = job::run(scene, &mut job::Silent)
-                    .map_err(anyhow::Error::from)
-                    .and_then(|out| {
-                        output::write_run(&dir.join(name), scene, &out, t.elapsed().as_secs_f64())?;
-                        Ok(out)
-                    });
+                let run = run_test_unit(dir, name, scene);
                 bar.inc(1);
                 match run {
                     Ok(out) => {
-                        let r = &out.results;
-                        say(format!(
-                            "{name}: UCS {:.1} MPa, E {:.2} GPa, CIS {}, cracks {}/{} matrix, {}/{} joint, {} particles ({:.0} s)",
-                            r.peak_stress / MPA,
-                            r.young_tangent / 1e9,
-                            r.cis.map(|v| format!("{:.1} MPa", v / MPA)).unwrap_or("-".into()),
-                            r.cracks_tensile,
-                            r.cracks_shear,
-                            r.cracks_joint_tensile,
-                            r.cracks_joint_shear,
-                            out.specimen.model.particles.len(),
-                            t.elapsed().as_secs_f64()
-                        ));
+                        say(format!("{name}: {}", results_line(&out, t)));
                         None
                     }
                     Err(e) => Some(format!("{name}: {}", explain(&e))),
@@ -340,5 +386,5 @@ fn run_scenarios(
     if !failures.is_empty() {
         anyhow::bail!("{} runs failed:\n{}", failures.len(), failures.join("\n"));
     }
-    Ok(())
+    Ok(true)
 }

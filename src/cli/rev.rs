@@ -17,16 +17,31 @@ pub struct RevCommand {
     pub no_render: bool,
     #[command(flatten)]
     pub render: RenderArgs,
+    #[command(flatten)]
+    pub executor: cluster::ExecutorArgs,
 }
 
 impl RevCommand {
     pub fn run(&self, quiet: bool) -> Result<()> {
         let style = (!self.no_render).then(|| self.render.style());
-        cmd_rev(&self.scene, &self.out, style.as_ref(), quiet)
+        let cluster = self.executor.slurm()?;
+        cmd_rev(
+            &self.scene,
+            &self.out,
+            style.as_ref(),
+            cluster.as_ref(),
+            quiet,
+        )
     }
 }
 
-fn cmd_rev(path: &Path, dir: &Path, style: Option<&Style>, quiet: bool) -> Result<()> {
+fn cmd_rev(
+    path: &Path,
+    dir: &Path,
+    style: Option<&Style>,
+    cluster: Option<&rockdem::studies::cluster::Slurm>,
+    quiet: bool,
+) -> Result<()> {
     use rockdem::studies::rev::{resolution_scenarios, scenarios};
     let base = load_scene(path)?;
     let Some(spec) = base.rev.clone() else {
@@ -40,7 +55,7 @@ fn cmd_rev(path: &Path, dir: &Path, style: Option<&Style>, quiet: bool) -> Resul
         .chain(&checks)
         .map(|r| (r.name.clone(), &r.scene))
         .collect();
-    run_scenarios(
+    let complete = run_scenarios(
         dir,
         &format!(
             "{}: {} sizes × {} orientations × {} realisations{}",
@@ -55,8 +70,12 @@ fn cmd_rev(path: &Path, dir: &Path, style: Option<&Style>, quiet: bool) -> Resul
         ),
         &jobs,
         spec.parallel,
+        cluster,
         quiet,
     )?;
+    if !complete {
+        return Ok(());
+    }
     let report = rockdem::studies::rev::report::study(&base, &spec, &runs, &checks, dir, t0)?;
     let (rows, polar, props, pattern) = (
         &report.rows,

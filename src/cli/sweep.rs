@@ -17,16 +17,31 @@ pub struct SweepCommand {
     pub no_render: bool,
     #[command(flatten)]
     pub render: RenderArgs,
+    #[command(flatten)]
+    pub executor: cluster::ExecutorArgs,
 }
 
 impl SweepCommand {
     pub fn run(&self, quiet: bool) -> Result<()> {
         let style = (!self.no_render).then(|| self.render.style());
-        cmd_sweep(&self.scene, &self.out, style.as_ref(), quiet)
+        let cluster = self.executor.slurm()?;
+        cmd_sweep(
+            &self.scene,
+            &self.out,
+            style.as_ref(),
+            cluster.as_ref(),
+            quiet,
+        )
     }
 }
 
-fn cmd_sweep(path: &Path, dir: &Path, style: Option<&Style>, quiet: bool) -> Result<()> {
+fn cmd_sweep(
+    path: &Path,
+    dir: &Path,
+    style: Option<&Style>,
+    cluster: Option<&rockdem::studies::cluster::Slurm>,
+    quiet: bool,
+) -> Result<()> {
     let base = load_scene(path)?;
     let file = path.display().to_string();
     let Some(sweep) = base.sweep.clone() else {
@@ -38,13 +53,16 @@ fn cmd_sweep(path: &Path, dir: &Path, style: Option<&Style>, quiet: bool) -> Res
         .iter()
         .map(|s| (s.name.clone(), &s.scene))
         .collect();
-    run_scenarios(
+    if !run_scenarios(
         dir,
         &format!("{}: {} = …", base.name, sweep.field),
         &jobs,
         sweep.parallel,
+        cluster,
         quiet,
-    )?;
+    )? {
+        return Ok(());
+    }
     let rows = rockdem::studies::sweep::write_sweep_table(
         &dir.join("sweep.csv"),
         &sweep.field,

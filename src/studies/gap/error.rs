@@ -28,6 +28,9 @@ pub enum GapError {
         threads: usize,
         source: rayon::ThreadPoolBuildError,
     },
+    /// A stage on the cluster failed, or was left running (`ClusterError::Pending`).
+    #[error(transparent)]
+    Cluster(#[from] crate::studies::cluster::ClusterError),
     /// The self-test was asked for what it cannot do.
     #[error("{0}")]
     Plan(String),

@@ -13,7 +13,8 @@ use crate::scene::{Scene, TestKind, MPA};
 pub use crate::studies::calibrate::Programme;
 use crate::studies::calibrate::{scaled, Measured};
 use serde::{Deserialize, Serialize};
-use std::path::PathBuf;
+use crate::studies::cluster::{ClusterError, Dispatch, Event, Slurm, Work};
+use std::path::{Path, PathBuf};
 
 type Result<T, E = GapError> = std::result::Result<T, E>;
 
@@ -28,9 +29,12 @@ pub struct GapOptions {
     pub base_seeds: usize,
     /// Particles per UCS specimen, about (Rmin follows); None keeps the scene's.
     pub particles: Option<usize>,
-    /// Programmes run at the same time.
+    /// Programmes run at the same time on this machine.
     pub parallel: usize,
     pub thresholds: Thresholds,
+    /// Run the programmes as Slurm job arrays instead (`--executor slurm`).
+    #[serde(skip)]
+    pub cluster: Option<Slurm>,
 }
 
 impl GapOptions {
@@ -51,6 +55,7 @@ impl Default for GapOptions {
             particles: Some(1100),
             parallel: 2,
             thresholds: Thresholds::default(),
+            cluster: None,
         }
     }
 }
@@ -202,10 +207,44 @@ pub fn run_programme(scene: &Scene, p: &Programme) -> Result<ProgrammeRun> {
     })
 }
 
-/// Runs named programmes in parallel, each cached in `dir/runs/NAME.json`.
+/// The programme `NAME` of the study in `dir`: read from `dir/runs/NAME.json` when that holds a
+/// run of this scene and programme (its key), run and written there otherwise (whole, then
+/// renamed: a killed run leaves no half file). Both the local runner and `rockdem unit` (a
+/// cluster task) come through here.
+pub fn run_cached(dir: &Path, name: &str, scene: &Scene, p: &Programme) -> Result<ProgrammeRun> {
+    let runs = dir.join("runs");
+    let path = runs.join(format!("{name}.json"));
+    if let Some(run) = read_cached(&path, run_key(scene, p)) {
+        return Ok(run);
+    }
+    std::fs::create_dir_all(&runs).map_err(FileError::io("create", &runs))?;
+    let run = run_programme(scene, p).map_err(|e| GapError::Run {
+        name: name.to_string(),
+        source: Box::new(e),
+    })?;
+    let tmp = path.with_extension("json.partial");
+    let text = serde_json::to_string(&run).map_err(FileError::json(&tmp))?;
+    std::fs::write(&tmp, text).map_err(FileError::io("write", &tmp))?;
+    std::fs::rename(&tmp, &path).map_err(FileError::io("write", &path))?;
+    Ok(run)
+}
+
+/// The cached run at `path` if it is the run with this key.
+fn read_cached(path: &Path, key: u64) -> Option<ProgrammeRun> {
+    let text = std::fs::read_to_string(path).ok()?;
+    let mut run = serde_json::from_str::<ProgrammeRun>(&text).ok()?;
+    (run.key == key).then(|| {
+        run.refresh_derived();
+        run
+    })
+}
+
+/// Runs named programmes, each cached in `dir/runs/NAME.json`: `parallel` at a time on this
+/// machine, or as a Slurm job array when `cluster` is set (then `stage` names the array).
 pub struct Runner<'a> {
     pub dir: PathBuf,
     pub parallel: usize,
+    pub cluster: Option<&'a Slurm>,
     /// Called with each finished run's name (for a progress bar).
     pub progress: &'a (dyn Fn(&str) + Sync),
 }
@@ -213,8 +252,9 @@ pub struct Runner<'a> {
 impl Runner<'_> {
     pub fn run_all(&self, jobs: &[(String, Scene, Programme)]) -> Result<Vec<ProgrammeRun>> {
         use rayon::prelude::*;
-        let runs = self.dir.join("runs");
-        std::fs::create_dir_all(&runs).map_err(FileError::io("create", &runs))?;
+        if let Some(slurm) = self.cluster {
+            return self.run_on_cluster(slurm, jobs);
+        }
         let threads = self.parallel.max(1);
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
@@ -223,30 +263,65 @@ impl Runner<'_> {
         pool.install(|| {
             jobs.par_iter()
                 .map(|(name, scene, p)| {
-                    let path = runs.join(format!("{name}.json"));
-                    if let Ok(text) = std::fs::read_to_string(&path) {
-                        if let Ok(mut run) = serde_json::from_str::<ProgrammeRun>(&text) {
-                            if run.key == run_key(scene, p) {
-                                run.refresh_derived();
-                                (self.progress)(name);
-                                return Ok(run);
-                            }
-                        }
-                    }
-                    let run = run_programme(scene, p).map_err(|e| GapError::Run {
-                        name: name.clone(),
-                        source: Box::new(e),
-                    })?;
-                    // Written whole, then renamed: a killed run leaves no half file.
-                    let tmp = path.with_extension("json.partial");
-                    let text = serde_json::to_string(&run).map_err(FileError::json(&tmp))?;
-                    std::fs::write(&tmp, text).map_err(FileError::io("write", &tmp))?;
-                    std::fs::rename(&tmp, &path).map_err(FileError::io("write", &path))?;
+                    let run = run_cached(&self.dir, name, scene, p)?;
                     (self.progress)(name);
                     Ok(run)
                 })
                 .collect()
         })
+    }
+
+    /// The jobs as one stage of cluster units, waited for; then read from their files.
+    fn run_on_cluster(
+        &self,
+        slurm: &Slurm,
+        jobs: &[(String, Scene, Programme)],
+    ) -> Result<Vec<ProgrammeRun>> {
+        let work = jobs
+            .iter()
+            .map(|(name, scene, p)| {
+                let work = Work::Programme {
+                    scene: scene.clone(),
+                    programme: *p,
+                    key: run_key(scene, p),
+                };
+                (name.clone(), work)
+            })
+            .collect();
+        let stage = stage_of(jobs);
+        let progress = |e: Event| {
+            if let Event::Complete(name) = e {
+                (self.progress)(name);
+            }
+        };
+        match slurm.dispatch(&self.dir, &stage, work, &progress)? {
+            Dispatch::Complete => {}
+            Dispatch::Submitted(s) => return Err(ClusterError::Pending(s).into()),
+        }
+        jobs.iter()
+            .map(|(name, scene, p)| {
+                let path = self.dir.join("runs").join(format!("{name}.json"));
+                read_cached(&path, run_key(scene, p)).ok_or_else(|| {
+                    FileError::malformed(&path, "the cluster finished its unit but its run is not there").into()
+                })
+            })
+            .collect()
+    }
+}
+
+/// A stage's name, for the cluster's job names and `units.json`: the first run's name without
+/// its last `_` part (calibration iteration `cal2_s0`, `cal2_s1`, … → `cal2`).
+fn stage_of(jobs: &[(String, Scene, Programme)]) -> String {
+    let first = jobs.first().map_or("runs", |j| j.0.as_str());
+    let stem = first.rsplit_once('_').map_or(first, |(stem, _)| stem);
+    let stem: String = stem
+        .chars()
+        .filter(|c| c.is_ascii_alphanumeric() || "-_.".contains(*c))
+        .collect();
+    if stem.is_empty() {
+        "runs".into()
+    } else {
+        stem
     }
 }
 

@@ -178,6 +178,7 @@ pub fn run_gap(
     let runner = Runner {
         dir: dir.to_path_buf(),
         parallel: options.parallel,
+        cluster: options.cluster.as_ref(),
         progress,
     };
     let scene = match options.particles {

@@ -205,6 +205,7 @@ pub fn run_selftest(
     let runner = Runner {
         dir: dir.to_path_buf(),
         parallel: options.parallel,
+        cluster: options.cluster.as_ref(),
         progress,
     };
     let jobs = library_jobs(&base, &programme, options.library_seeds());
