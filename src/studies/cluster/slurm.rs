@@ -593,10 +593,12 @@ impl Slurm {
             .map(|s| s.job)
             .collect();
         let live = queued(&jobs.submissions.iter().map(|s| s.job).collect::<Vec<_>>())?;
+        // This command may itself be the collect job: it does not wait for itself.
+        let me: Option<u64> = std::env::var("SLURM_JOB_ID").ok().and_then(|v| v.parse().ok());
         let waiting = jobs
             .submissions
             .iter()
-            .any(|s| s.units.is_empty() && live.contains(&(s.job, 0)));
+            .any(|s| s.units.is_empty() && Some(s.job) != me && live.contains(&(s.job, 0)));
         let collect = if waiting {
             None
         } else {
