@@ -18,6 +18,7 @@ for every field with its unit and default), loads it in a laboratory test and wr
 mechanic reads off it.\n\nExamples:\n  rockdem run scenes/heishan_ucs.ron --out results/heishan\n  \
 rockdem calibrate scenes/heishan_ucs.ron --target ucs_mpa=132.3,young_gpa=12.0 --out results/cal\n  \
 rockdem sweep scenes/ks_sweep.ron --out results/ks\n  \
+rockdem sweep scenes/ks_sweep.ron --out /shared/ks --executor slurm --partition short\n  \
 rockdem run scenes/layered_45.ron --out results/l45 --frames 500\n  \
 rockdem render results/l45 --color-by displacement --out l45.png\n  \
 rockdem dfn scenes/heishan_dfn.ron --out results/dfn\n  \

@@ -42,10 +42,13 @@ pub struct ExecutorArgs {
     /// from the specimen's size before any has finished.
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
     pub time_limit_min: Option<u64>,
+    /// Slurm partition of the arrays (sbatch --partition).
     #[arg(long)]
     pub partition: Option<String>,
+    /// Slurm account charged (sbatch --account).
     #[arg(long)]
     pub account: Option<String>,
+    /// Slurm quality of service (sbatch --qos).
     #[arg(long)]
     pub qos: Option<String>,
     /// Any other sbatch option, as written (repeatable): --sbatch-arg=--mem-per-cpu=2G
