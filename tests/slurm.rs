@@ -68,7 +68,9 @@ fn timeless(v: Value) -> Value {
     match v {
         Value::Object(map) => Value::Object(
             map.into_iter()
-                .filter(|(k, _)| !(k.ends_with("_s") || k == "particle_steps_per_s" || k == "threads"))
+                .filter(|(k, _)| {
+                    !(k.ends_with("_s") || k == "particle_steps_per_s" || k == "threads")
+                })
                 .map(|(k, v)| (k, timeless(v)))
                 .collect(),
         ),
@@ -138,7 +140,14 @@ fn a_sweep_on_slurm_is_the_local_sweep_and_a_cancelled_task_is_rerun() {
         .arg(&scene)
         .arg("--out")
         .arg(&cluster)
-        .args(["--no-render", "--executor", "slurm", "--no-wait", "--poll-s", "0.5"])
+        .args([
+            "--no-render",
+            "--executor",
+            "slurm",
+            "--no-wait",
+            "--poll-s",
+            "0.5",
+        ])
         .output()
         .unwrap());
     let said = String::from_utf8_lossy(&out.stdout).to_string();
@@ -162,13 +171,12 @@ fn a_sweep_on_slurm_is_the_local_sweep_and_a_cancelled_task_is_rerun() {
         assert!(Instant::now() < deadline, "task {task} not cancelled");
         std::thread::sleep(Duration::from_millis(100));
     }
-    assert!(!units.units[1].is_complete(&cluster), "a cancelled unit counted");
+    assert!(
+        !units.units[1].is_complete(&cluster),
+        "a cancelled unit counted"
+    );
     // collect waits for the rest, names the cancelled unit and submits it again.
-    let out = ok(rockdem()
-        .arg("collect")
-        .arg(&cluster)
-        .output()
-        .unwrap());
+    let out = ok(rockdem().arg("collect").arg(&cluster).output().unwrap());
     let err = String::from_utf8_lossy(&out.stderr).to_string();
     assert!(
         err.contains("unit 01_seed=2 (index 1)")
@@ -182,7 +190,11 @@ fn a_sweep_on_slurm_is_the_local_sweep_and_a_cancelled_task_is_rerun() {
         "sweep.csv"
     );
     let runs: Vec<&str> = units.units.iter().map(|u| u.name.as_str()).collect();
-    assert_eq!(same_runs(&local, &cluster, &runs), 4 * 10, "ten files a run");
+    assert_eq!(
+        same_runs(&local, &cluster, &runs),
+        4 * 10,
+        "ten files a run"
+    );
     // Nothing of the study is left in the queue (the chained collect job went with the
     // cancelled task's array).
     let deadline = Instant::now() + Duration::from_secs(30);
@@ -197,7 +209,13 @@ fn a_sweep_on_slurm_is_the_local_sweep_and_a_cancelled_task_is_rerun() {
         .output()
         .unwrap());
     let _ = out;
-    assert_eq!(json(&cluster.join("slurm/jobs.json"))["submissions"].as_array().unwrap().len(), 3);
+    assert_eq!(
+        json(&cluster.join("slurm/jobs.json"))["submissions"]
+            .as_array()
+            .unwrap()
+            .len(),
+        3
+    );
 }
 
 #[test]
@@ -211,7 +229,14 @@ fn a_rev_study_on_slurm_waits_and_writes_the_local_tables() {
         (work.join("local"), vec![]),
         (
             work.join("slurm"),
-            vec!["--executor", "slurm", "--poll-s", "0.5", "--cpus-per-task", "1"],
+            vec![
+                "--executor",
+                "slurm",
+                "--poll-s",
+                "0.5",
+                "--cpus-per-task",
+                "1",
+            ],
         ),
     ] {
         ok(rockdem()
@@ -230,7 +255,10 @@ fn a_rev_study_on_slurm_waits_and_writes_the_local_tables() {
         std::fs::read(b.join("rev.csv")).unwrap(),
         "rev.csv"
     );
-    assert_eq!(timeless(json(&a.join("rev.json"))), timeless(json(&b.join("rev.json"))));
+    assert_eq!(
+        timeless(json(&a.join("rev.json"))),
+        timeless(json(&b.join("rev.json")))
+    );
     let units = Units::read(&b).unwrap();
     let runs: Vec<&str> = units.units.iter().map(|u| u.name.as_str()).collect();
     // 3 sizes × 2 orientations, and the resolution check's 2 resolutions × 2 orientations.
@@ -245,12 +273,24 @@ fn a_reduced_gap_selftest_on_slurm_gives_the_local_report() {
     }
     let work = scratch("selftest");
     let args = [
-        "gap", "selftest", "--quick", "--particles", "150", "--tuning", "1", "--scoring", "1",
-        "--specimens", "2",
+        "gap",
+        "selftest",
+        "--quick",
+        "--particles",
+        "150",
+        "--tuning",
+        "1",
+        "--scoring",
+        "1",
+        "--specimens",
+        "2",
     ];
     for (dir, extra) in [
         (work.join("local"), vec![]),
-        (work.join("slurm"), vec!["--executor", "slurm", "--poll-s", "0.5"]),
+        (
+            work.join("slurm"),
+            vec!["--executor", "slurm", "--poll-s", "0.5"],
+        ),
     ] {
         ok(rockdem()
             .arg("--quiet")
@@ -302,7 +342,10 @@ fn a_unit_runs_once_and_a_half_written_one_is_redone() {
     assert!(!dir.join("only.partial").exists());
     let summary = std::fs::read(dir.join("only/summary.json")).unwrap();
     run("already complete");
-    assert_eq!(std::fs::read(dir.join("only/summary.json")).unwrap(), summary);
+    assert_eq!(
+        std::fs::read(dir.join("only/summary.json")).unwrap(),
+        summary
+    );
     // An index the list does not hold is bad input.
     let out = rockdem()
         .arg("unit")

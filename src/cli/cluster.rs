@@ -69,9 +69,11 @@ impl ExecutorArgs {
             return Ok(None);
         }
         if !(self.poll_s > 0.0 && self.poll_s.is_finite()) {
-            return Err(
-                InputError::Executor(format!("--poll-s {}: must be positive", self.poll_s)).into(),
-            );
+            return Err(InputError::Executor(format!(
+                "--poll-s {}: must be positive",
+                self.poll_s
+            ))
+            .into());
         }
         let binary = std::env::current_exe()
             .and_then(|p| p.canonicalize())
@@ -140,9 +142,8 @@ pub fn read_study(dir: &Path) -> Result<StudyRecord> {
             path.display()
         ))
     })?;
-    Ok(serde_json::from_str(&text).map_err(|e| {
-        InputError::Executor(format!("{}: {e}", path.display()))
-    })?)
+    Ok(serde_json::from_str(&text)
+        .map_err(|e| InputError::Executor(format!("{}: {e}", path.display())))?)
 }
 
 /// A gap study's outcome: its report, or None when a stage was left running on the cluster
@@ -179,7 +180,9 @@ impl UnitCommand {
         let Some(unit) = units.get(self.index) else {
             return Err(InputError::Executor(format!(
                 "{}: no unit {} (the list holds {})",
-                self.dir.join(rockdem::studies::cluster::UNITS_FILE).display(),
+                self.dir
+                    .join(rockdem::studies::cluster::UNITS_FILE)
+                    .display(),
                 self.index,
                 units.units.len()
             ))
@@ -193,14 +196,17 @@ impl UnitCommand {
         match &unit.work {
             Work::Test { scene } => {
                 let out = run_test_unit(&self.dir, &unit.name, scene)?;
-                println!("unit {} ({}): {}", unit.index, unit.name, results_line(&out, t));
+                println!(
+                    "unit {} ({}): {}",
+                    unit.index,
+                    unit.name,
+                    results_line(&out, t)
+                );
             }
             Work::Programme {
                 scene, programme, ..
             } => {
-                rockdem::studies::gap::run_cached(
-                    &self.dir, &unit.name, scene, programme,
-                )?;
+                rockdem::studies::gap::run_cached(&self.dir, &unit.name, scene, programme)?;
                 println!(
                     "unit {} ({}): programme done ({:.0} s)",
                     unit.index,

@@ -311,7 +311,10 @@ fn run_scenarios(
     use rayon::prelude::*;
     use rockdem::studies::cluster::{units::test_complete, Dispatch, Event, Work};
     prepare_output(dir)?;
-    let todo: Vec<_> = jobs.iter().filter(|(n, _)| !test_complete(dir, n)).collect();
+    let todo: Vec<_> = jobs
+        .iter()
+        .filter(|(n, _)| !test_complete(dir, n))
+        .collect();
     eprintln!(
         "{what}: {} runs, {} already complete in {}, {}",
         jobs.len(),

@@ -201,7 +201,9 @@ fn check_path(path: &Path) -> Result<(), ClusterError> {
     {
         return Err(ClusterError::Path {
             path: path.to_path_buf(),
-            why: format!("holds {c:?}, which a job script cannot carry unquoted; choose a folder without it"),
+            why: format!(
+                "holds {c:?}, which a job script cannot carry unquoted; choose a folder without it"
+            ),
         });
     }
     Ok(())
@@ -286,7 +288,12 @@ fn parse_task_ids(line: &str) -> Vec<(u64, usize)> {
 
 /// Slurm's record of one finished task, while the controller still holds it.
 fn task_state(job: u64, task: usize) -> String {
-    let args = vec!["-o".into(), "show".into(), "job".into(), format!("{job}_{task}")];
+    let args = vec![
+        "-o".into(),
+        "show".into(),
+        "job".into(),
+        format!("{job}_{task}"),
+    ];
     let Ok(text) = tool("scontrol", &args) else {
         return "state no longer known to the controller".into();
     };
@@ -305,7 +312,12 @@ fn task_state(job: u64, task: usize) -> String {
 fn last_line(path: &Path) -> String {
     std::fs::read_to_string(path)
         .ok()
-        .and_then(|t| t.lines().rev().find(|l| !l.trim().is_empty()).map(str::to_string))
+        .and_then(|t| {
+            t.lines()
+                .rev()
+                .find(|l| !l.trim().is_empty())
+                .map(str::to_string)
+        })
         .unwrap_or_default()
 }
 
@@ -428,9 +440,7 @@ impl Slurm {
         );
         s += "set -euo pipefail\n";
         s += &format!("bin={}\n", self.binary.display());
-        s += &format!(
-            "[ -x \"$bin\" ] || {{ echo \"$bin is not on node $(hostname): the binary and the study folder must be on a file system every node shares\" >&2; exit 2; }}\n"
-        );
+        s += "[ -x \"$bin\" ] || { echo \"$bin is not on node $(hostname): the binary and the study folder must be on a file system every node shares\" >&2; exit 2; }\n";
         let list: Vec<String> = units.iter().map(|u| u.to_string()).collect();
         s += &format!("units=({})\n", list.join(" "));
         s += &format!(
@@ -461,8 +471,7 @@ impl Slurm {
         work: Vec<(String, Work)>,
         progress: &dyn Fn(Event),
     ) -> Result<Dispatch, ClusterError> {
-        let dir = &std::path::absolute(dir)
-            .map_err(|e| FileError::io("resolve", dir)(e))?;
+        let dir = &std::path::absolute(dir).map_err(|e| FileError::io("resolve", dir)(e))?;
         check_path(dir)?;
         check_path(&self.binary)?;
         let slurm_dir = dir.join("slurm");
@@ -525,7 +534,11 @@ impl Slurm {
         let mine: Vec<Submission> = jobs
             .submissions
             .iter()
-            .filter(|s| s.units.iter().any(|u| indices.contains(u) && !done.contains(u)))
+            .filter(|s| {
+                s.units
+                    .iter()
+                    .any(|u| indices.contains(u) && !done.contains(u))
+            })
             .cloned()
             .collect();
         if !self.wait {
@@ -546,7 +559,9 @@ impl Slurm {
                 if done.contains(&u) || live.contains(&(job, k)) {
                     continue;
                 }
-                let out_file = slurm_dir.join(format!("sub-{n}")).join(format!("task-{k}.out"));
+                let out_file = slurm_dir
+                    .join(format!("sub-{n}"))
+                    .join(format!("task-{k}.out"));
                 if !out_file.exists() {
                     return Err(ClusterError::NotShared {
                         task: format!("{job}_{k}"),
@@ -589,12 +604,18 @@ impl Slurm {
         let arrays: Vec<u64> = jobs
             .submissions
             .iter()
-            .filter(|s| s.units.iter().any(|u| indices.contains(u) && !done.contains(u)))
+            .filter(|s| {
+                s.units
+                    .iter()
+                    .any(|u| indices.contains(u) && !done.contains(u))
+            })
             .map(|s| s.job)
             .collect();
         let live = queued(&jobs.submissions.iter().map(|s| s.job).collect::<Vec<_>>())?;
         // This command may itself be the collect job: it does not wait for itself.
-        let me: Option<u64> = std::env::var("SLURM_JOB_ID").ok().and_then(|v| v.parse().ok());
+        let me: Option<u64> = std::env::var("SLURM_JOB_ID")
+            .ok()
+            .and_then(|v| v.parse().ok());
         let waiting = jobs
             .submissions
             .iter()
@@ -605,21 +626,26 @@ impl Slurm {
             let n = jobs.next_n();
             let deps: Vec<String> = arrays.iter().map(|j| j.to_string()).collect();
             let out = dir.join("slurm").join(format!("collect-{n}.out"));
-            let job = self.sbatch(vec![
-                "--parsable".into(),
-                format!("--job-name=rockdem-collect-{stage}"),
-                format!("--dependency=afterok:{}", deps.join(":")),
-                "--kill-on-invalid-dep=yes".into(),
-                "--cpus-per-task=1".into(),
-                format!("--time={}", minutes(MIN_TIME_LIMIT_MIN)),
-                format!("--output={}", out.display()),
-                format!("--error={}", out.display()),
-                format!(
-                    "--wrap={} --quiet collect {} --no-wait",
-                    self.binary.display(),
-                    dir.display()
-                ),
-            ].into_iter().chain(self.sbatch_args.iter().cloned()).collect())?;
+            let job = self.sbatch(
+                vec![
+                    "--parsable".into(),
+                    format!("--job-name=rockdem-collect-{stage}"),
+                    format!("--dependency=afterok:{}", deps.join(":")),
+                    "--kill-on-invalid-dep=yes".into(),
+                    "--cpus-per-task=1".into(),
+                    format!("--time={}", minutes(MIN_TIME_LIMIT_MIN)),
+                    format!("--output={}", out.display()),
+                    format!("--error={}", out.display()),
+                    format!(
+                        "--wrap={} --quiet collect {} --no-wait",
+                        self.binary.display(),
+                        dir.display()
+                    ),
+                ]
+                .into_iter()
+                .chain(self.sbatch_args.iter().cloned())
+                .collect(),
+            )?;
             jobs.submissions.push(Submission {
                 n,
                 job,
@@ -655,7 +681,9 @@ mod tests {
 
     #[test]
     fn a_path_a_script_cannot_carry_is_refused_by_name() {
-        let e = check_path(Path::new("/data/my study")).unwrap_err().to_string();
+        let e = check_path(Path::new("/data/my study"))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("/data/my study") && e.contains("' '"), "{e}");
         assert!(check_path(Path::new("/data/study_1.5")).is_ok());
     }

@@ -277,11 +277,7 @@ mod tests {
     fn another_version_is_refused_by_name() {
         let dir = folder("version");
         let dir = &dir;
-        std::fs::write(
-            dir.join(UNITS_FILE),
-            "{\"version\": 9, \"units\": []}",
-        )
-        .unwrap();
+        std::fs::write(dir.join(UNITS_FILE), "{\"version\": 9, \"units\": []}").unwrap();
         let e = Units::read(dir).unwrap_err().to_string();
         assert!(e.contains("units.json") && e.contains("version 9"), "{e}");
     }

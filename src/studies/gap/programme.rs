@@ -12,8 +12,8 @@ use crate::lab_test::job;
 use crate::scene::{Scene, TestKind, MPA};
 pub use crate::studies::calibrate::Programme;
 use crate::studies::calibrate::{scaled, Measured};
-use serde::{Deserialize, Serialize};
 use crate::studies::cluster::{ClusterError, Dispatch, Event, Slurm, Work};
+use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
 type Result<T, E = GapError> = std::result::Result<T, E>;
@@ -302,7 +302,11 @@ impl Runner<'_> {
             .map(|(name, scene, p)| {
                 let path = self.dir.join("runs").join(format!("{name}.json"));
                 read_cached(&path, run_key(scene, p)).ok_or_else(|| {
-                    FileError::malformed(&path, "the cluster finished its unit but its run is not there").into()
+                    FileError::malformed(
+                        &path,
+                        "the cluster finished its unit but its run is not there",
+                    )
+                    .into()
                 })
             })
             .collect()
