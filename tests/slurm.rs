@@ -385,3 +385,47 @@ fn the_slurm_executor_without_a_slurm_client_says_what_is_missing() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--no-wait needs --executor slurm"));
 }
+
+#[test]
+fn a_task_whose_node_cannot_see_the_study_stops_the_wait_with_the_reason() {
+    if !cluster_up() {
+        return;
+    }
+    let dir = scratch("not-shared");
+    // What a node without the shared file system meets: no binary there, and what it writes
+    // does not arrive. The binary is a link that goes once the array is submitted (its tasks
+    // held back 5 s for that); the tasks' files go to /dev/null.
+    let bin =
+        Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("rockdem-{}", std::process::id()));
+    let _ = std::fs::remove_file(&bin);
+    std::fs::hard_link(env!("CARGO_BIN_EXE_rockdem"), &bin).unwrap();
+    let child = Command::new(&bin)
+        .args(["--quiet", "sweep"])
+        .arg(scene_file("tiny_sweep.ron"))
+        .arg("--out")
+        .arg(&dir)
+        .args(["--no-render", "--executor", "slurm", "--poll-s", "0.5"])
+        .args([
+            "--sbatch-arg=--begin=now+5",
+            "--sbatch-arg=--output=/dev/null",
+            "--sbatch-arg=--error=/dev/null",
+        ])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let deadline = Instant::now() + Duration::from_secs(30);
+    while !dir.join("slurm/jobs.json").exists() {
+        assert!(Instant::now() < deadline, "nothing submitted");
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    std::fs::remove_file(&bin).unwrap();
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr).to_string();
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("is not here") && err.contains("a file system that every node shares"),
+        "{err}"
+    );
+    assert!(!dir.join("sweep.csv").exists());
+}
