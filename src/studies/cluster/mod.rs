@@ -6,8 +6,11 @@
 //! Results do not depend on where a unit ran: each unit's scene, seed included, is fixed by the
 //! study when it is listed, never by a node or the task order.
 
+pub mod error;
+mod queue;
 pub mod slurm;
 pub mod units;
 
-pub use slurm::{ClusterError, Dispatch, Event, FailedUnit, Slurm, Submitted};
+pub use error::{ClusterError, FailedUnit, Submitted};
+pub use slurm::{Dispatch, Event, Slurm};
 pub use units::{Unit, Units, Work, UNITS_FILE};

@@ -21,12 +21,13 @@
 //! left the queue without leaving its output file in `DIR/slurm/` ran where DIR is not shared:
 //! the wait stops there and says so.
 
+use super::error::{ClusterError, FailedUnit, Submitted};
+use super::queue::{queued, task_state, tool};
 use super::units::{Unit, Units, Work};
 use crate::io::error::FileError;
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
-use std::process::Command;
 use std::time::Duration;
 
 /// Wall seconds per disk for one test on one core, about: the Heishan UCS test (10,000 disks,
@@ -64,83 +65,6 @@ pub enum Dispatch {
     Complete,
     /// Units are queued or running; the chained collect job carries the study on.
     Submitted(Submitted),
-}
-
-/// Units left running on the cluster.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Submitted {
-    pub stage: String,
-    /// Units queued or running.
-    pub units: usize,
-    /// Their array jobs.
-    pub jobs: Vec<u64>,
-    /// The job that runs `rockdem collect` after them (None when one was already chained).
-    pub collect: Option<u64>,
-}
-
-impl std::fmt::Display for Submitted {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let ids: Vec<String> = self.jobs.iter().map(|j| j.to_string()).collect();
-        write!(
-            f,
-            "stage {}: {} units queued or running on Slurm (job {})",
-            self.stage,
-            self.units,
-            ids.join(", ")
-        )?;
-        match self.collect {
-            Some(c) => write!(f, "; job {c} collects them when they finish"),
-            None => write!(f, "; a collect job is already waiting for them"),
-        }
-    }
-}
-
-/// A unit that did not complete on the cluster.
-#[derive(Debug, Clone, PartialEq)]
-pub struct FailedUnit {
-    pub name: String,
-    pub index: usize,
-    /// `JOB_TASK`.
-    pub task: String,
-    /// Slurm's word for it (FAILED, CANCELLED, TIMEOUT, …) and exit code, where still known.
-    pub state: String,
-    pub err_file: PathBuf,
-    /// The last line of its error file.
-    pub last_error: String,
-}
-
-#[derive(Debug, thiserror::Error)]
-pub enum ClusterError {
-    #[error(transparent)]
-    File(#[from] FileError),
-    #[error("{tool} {what}: {message}")]
-    Tool {
-        tool: &'static str,
-        what: String,
-        message: String,
-    },
-    #[error("--executor slurm: {path}: {why}")]
-    Path { path: PathBuf, why: String },
-    #[error("{} of the stage's units did not complete on Slurm:\n{}\nre-run the same command (or `rockdem collect DIR`) to submit them again", failed.len(), describe(failed))]
-    Incomplete { failed: Vec<FailedUnit> },
-    #[error("task {task} left the queue but its output file {} is not here: the study folder {} must be on a file system that every node shares (and the binary {} too)", out_file.display(), dir.display(), binary.display())]
-    NotShared {
-        task: String,
-        out_file: PathBuf,
-        dir: PathBuf,
-        binary: PathBuf,
-    },
-    /// Not a failure: the stage runs on, and its collect job carries the study on.
-    #[error("{0}")]
-    Pending(Submitted),
-}
-
-fn describe(failed: &[FailedUnit]) -> String {
-    failed
-        .iter()
-        .map(|f| format!("  {f}"))
-        .collect::<Vec<_>>()
-        .join("\n")
 }
 
 /// What a dispatch tells its caller as it goes.
@@ -209,106 +133,6 @@ fn check_path(path: &Path) -> Result<(), ClusterError> {
     Ok(())
 }
 
-fn tool(name: &'static str, args: &[String]) -> Result<String, ClusterError> {
-    let out = Command::new(name)
-        .args(args)
-        .output()
-        .map_err(|e| ClusterError::Tool {
-            tool: name,
-            what: args.join(" "),
-            message: if e.kind() == std::io::ErrorKind::NotFound {
-                format!("not found: --executor slurm needs the Slurm client tools ({name}) on PATH")
-            } else {
-                e.to_string()
-            },
-        })?;
-    if !out.status.success() {
-        return Err(ClusterError::Tool {
-            tool: name,
-            what: args.join(" "),
-            message: String::from_utf8_lossy(&out.stderr).trim().to_string(),
-        });
-    }
-    Ok(String::from_utf8_lossy(&out.stdout).into_owned())
-}
-
-/// The tasks of these jobs still in the queue (pending or running), as (job, task).
-fn queued(jobs: &[u64]) -> Result<BTreeSet<(u64, usize)>, ClusterError> {
-    if jobs.is_empty() {
-        return Ok(BTreeSet::new());
-    }
-    let ids: Vec<String> = jobs.iter().map(|j| j.to_string()).collect();
-    let args = vec![
-        "-h".into(),
-        "-r".into(),
-        "-j".into(),
-        ids.join(","),
-        "-o".into(),
-        "%i".into(),
-    ];
-    // squeue refuses a list whose jobs have all left the controller: none is queued then.
-    let text = match tool("squeue", &args) {
-        Ok(t) => t,
-        Err(ClusterError::Tool { message, .. }) if message.contains("Invalid job id") => {
-            return Ok(BTreeSet::new())
-        }
-        Err(e) => return Err(e),
-    };
-    Ok(text.lines().flat_map(parse_task_ids).collect())
-}
-
-/// `12_3` → (12, 3); `12_[4-6,9%2]` → its tasks; a plain `12` (a job without an array) → (12, 0).
-fn parse_task_ids(line: &str) -> Vec<(u64, usize)> {
-    let line = line.trim();
-    let Some((job, tasks)) = line.split_once('_') else {
-        return line.parse().map(|j| vec![(j, 0)]).unwrap_or_default();
-    };
-    let Ok(job) = job.parse::<u64>() else {
-        return Vec::new();
-    };
-    let tasks = tasks.trim_start_matches('[').trim_end_matches(']');
-    let tasks = tasks.split('%').next().unwrap_or("");
-    let mut out = Vec::new();
-    for part in tasks.split(',') {
-        match part.split_once('-') {
-            Some((a, b)) => {
-                if let (Ok(a), Ok(b)) = (a.parse::<usize>(), b.parse::<usize>()) {
-                    out.extend((a..=b).map(|t| (job, t)));
-                }
-            }
-            None => {
-                if let Ok(t) = part.parse() {
-                    out.push((job, t));
-                }
-            }
-        }
-    }
-    out
-}
-
-/// Slurm's record of one finished task, while the controller still holds it.
-fn task_state(job: u64, task: usize) -> String {
-    let args = vec![
-        "-o".into(),
-        "show".into(),
-        "job".into(),
-        format!("{job}_{task}"),
-    ];
-    let Ok(text) = tool("scontrol", &args) else {
-        return "state no longer known to the controller".into();
-    };
-    let field = |key: &str| {
-        text.split_whitespace()
-            .find_map(|w| w.strip_prefix(key))
-            .map(str::to_string)
-    };
-    match (field("JobState="), field("ExitCode=")) {
-        (Some(s), Some(x)) => format!("{s}, exit {x}"),
-        (Some(s), None) => s,
-        _ => "state no longer known to the controller".into(),
-    }
-}
-
 fn last_line(path: &Path) -> String {
     std::fs::read_to_string(path)
         .ok()
@@ -366,25 +190,6 @@ fn failed_unit(dir: &Path, unit: &Unit, job: u64, task: usize, n: usize) -> Fail
         state: task_state(job, task),
         last_error: last_line(&err_file),
         err_file,
-    }
-}
-
-impl std::fmt::Display for FailedUnit {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(
-            f,
-            "unit {} (index {}), task {}: {}; {}: {}",
-            self.name,
-            self.index,
-            self.task,
-            self.state,
-            self.err_file.display(),
-            if self.last_error.is_empty() {
-                "(empty)"
-            } else {
-                &self.last_error
-            }
-        )
     }
 }
 
@@ -542,7 +347,8 @@ impl Slurm {
             .cloned()
             .collect();
         if !self.wait {
-            return self.chain_collect(dir, stage, &mut jobs, &indices, &done);
+            let arrays = mine.iter().map(|s| s.job).collect();
+            return self.chain_collect(dir, stage, &mut jobs, arrays, indices.len() - done.len());
         }
         let owner = owners(&mine);
         let job_ids: Vec<u64> = mine.iter().map(|s| s.job).collect();
@@ -598,19 +404,9 @@ impl Slurm {
         dir: &Path,
         stage: &str,
         jobs: &mut Jobs,
-        indices: &[usize],
-        done: &BTreeSet<usize>,
+        arrays: Vec<u64>,
+        pending: usize,
     ) -> Result<Dispatch, ClusterError> {
-        let arrays: Vec<u64> = jobs
-            .submissions
-            .iter()
-            .filter(|s| {
-                s.units
-                    .iter()
-                    .any(|u| indices.contains(u) && !done.contains(u))
-            })
-            .map(|s| s.job)
-            .collect();
         let live = queued(&jobs.submissions.iter().map(|s| s.job).collect::<Vec<_>>())?;
         // This command may itself be the collect job: it does not wait for itself.
         let me: Option<u64> = std::env::var("SLURM_JOB_ID")
@@ -657,7 +453,7 @@ impl Slurm {
         };
         Ok(Dispatch::Submitted(Submitted {
             stage: stage.to_string(),
-            units: indices.len() - done.len(),
+            units: pending,
             jobs: arrays,
             collect,
         }))
@@ -667,17 +463,6 @@ impl Slurm {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn squeue_task_ids_read_in_every_form() {
-        assert_eq!(parse_task_ids("12_3"), vec![(12, 3)]);
-        assert_eq!(
-            parse_task_ids("12_[4-6,9%2]"),
-            vec![(12, 4), (12, 5), (12, 6), (12, 9)]
-        );
-        assert_eq!(parse_task_ids("7"), vec![(7, 0)]);
-        assert!(parse_task_ids("garbage").is_empty());
-    }
 
     #[test]
     fn a_path_a_script_cannot_carry_is_refused_by_name() {
