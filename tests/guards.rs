@@ -89,7 +89,7 @@ fn a_checkpoint_is_checked_before_it_is_used() {
     use rockdem::io::checkpoint::{load, save, CheckpointError};
     use rockdem::lab_test::job::{new_test, Checkpoint};
     let scene = small();
-    let (test, _) = new_test(&scene, &mut |_| {});
+    let (test, _) = new_test(&scene, &mut |_| {}, None);
     let cp = Checkpoint {
         scene: scene.clone(),
         test,

@@ -244,12 +244,16 @@ impl SolverThread {
 
     fn build(&mut self, scene: Scene) {
         let (outbox, waker) = (&self.outbox, &self.waker);
-        let (test, solver) = new_test(&scene, &mut |stage| {
-            let _ = outbox.send(Event::Genesis(stage));
-            if let Some(w) = waker {
-                w();
-            }
-        });
+        let (test, solver) = new_test(
+            &scene,
+            &mut |stage| {
+                let _ = outbox.send(Event::Genesis(stage));
+                if let Some(w) = waker {
+                    w();
+                }
+            },
+            None,
+        );
         self.slot.publish(test.snapshot());
         self.wake();
         let m = &test.specimen.model;

@@ -272,10 +272,12 @@ fn say_above(bar: &ProgressBar, line: String) {
     }
 }
 
-/// One run of a study into DIR/name (job, then the atomic folder write).
+/// One run of a study into DIR/name (job, then the atomic folder write), its packing shared
+/// through DIR/packings with the study's other runs.
 fn run_test_unit(dir: &Path, name: &str, scene: &Scene) -> Result<job::JobOutcome> {
     let t = Instant::now();
-    let out = job::run(scene, &mut job::Silent)?;
+    let packings = rockdem::io::packings::PackingDir::of_study(dir);
+    let out = job::run_with(scene, &mut job::Silent, &packings)?;
     output::write_run(&dir.join(name), scene, &out, t.elapsed().as_secs_f64())?;
     Ok(out)
 }

@@ -43,6 +43,54 @@ fn fnv1a(bytes: &[u8]) -> u64 {
     })
 }
 
+/// `payload` behind a header: `magic`, `version` (u32 LE), the payload's length (u64 LE) and
+/// its FNV-1a checksum (u64 LE). Checkpoints and stored packings are written so.
+pub(crate) fn frame(magic: &[u8; 8], version: u32, payload: &[u8]) -> Vec<u8> {
+    let mut bytes = Vec::with_capacity(HEADER + payload.len());
+    bytes.extend_from_slice(magic);
+    bytes.extend_from_slice(&version.to_le_bytes());
+    bytes.extend_from_slice(&(payload.len() as u64).to_le_bytes());
+    bytes.extend_from_slice(&fnv1a(payload).to_le_bytes());
+    bytes.extend_from_slice(payload);
+    bytes
+}
+
+/// The payload of a `frame`d file, or why it is not a `what` of this magic and version.
+pub(crate) fn unframe<'a>(
+    bytes: &'a [u8],
+    what: &str,
+    magic: &[u8; 8],
+    version: u32,
+) -> Result<&'a [u8], String> {
+    if bytes.len() < HEADER || &bytes[..magic.len()] != magic {
+        return Err(format!("no {what} header"));
+    }
+    let word = |at: usize, n: usize| {
+        let mut b = [0u8; 8];
+        b[..n].copy_from_slice(&bytes[at..at + n]);
+        u64::from_le_bytes(b)
+    };
+    let found = word(magic.len(), 4) as u32;
+    if found != version {
+        return Err(format!(
+            "format version {found}, this rockdem reads {version}"
+        ));
+    }
+    let len = word(magic.len() + 4, 8) as usize;
+    let sum = word(magic.len() + 12, 8);
+    let payload = &bytes[HEADER..];
+    if payload.len() != len {
+        return Err(format!(
+            "{} bytes of payload where the header says {len} (truncated?)",
+            payload.len()
+        ));
+    }
+    if fnv1a(payload) != sum {
+        return Err("its checksum does not match (corrupted)".into());
+    }
+    Ok(payload)
+}
+
 /// Saves `checkpoint` at `path` (creating its folder), atomically.
 pub fn save(path: &Path, checkpoint: &Checkpoint) -> Result<(), CheckpointError> {
     let write = |p: &Path, source| CheckpointError::Write {
@@ -53,12 +101,7 @@ pub fn save(path: &Path, checkpoint: &Checkpoint) -> Result<(), CheckpointError>
         std::fs::create_dir_all(dir).map_err(|e| write(dir, e))?;
     }
     let payload = postcard::to_allocvec(checkpoint).map_err(CheckpointError::Encode)?;
-    let mut bytes = Vec::with_capacity(HEADER + payload.len());
-    bytes.extend_from_slice(MAGIC);
-    bytes.extend_from_slice(&VERSION.to_le_bytes());
-    bytes.extend_from_slice(&(payload.len() as u64).to_le_bytes());
-    bytes.extend_from_slice(&fnv1a(&payload).to_le_bytes());
-    bytes.extend_from_slice(&payload);
+    let bytes = frame(MAGIC, VERSION, &payload);
     let tmp = path.with_extension("bin.tmp");
     std::fs::write(&tmp, bytes).map_err(|e| write(&tmp, e))?;
     std::fs::rename(&tmp, path).map_err(|e| write(path, e))
@@ -74,32 +117,7 @@ pub fn load(path: &Path, scene: &Scene) -> Result<Checkpoint, CheckpointError> {
         path: path.to_path_buf(),
         why,
     };
-    if bytes.len() < HEADER || &bytes[..MAGIC.len()] != MAGIC {
-        return Err(foreign("no checkpoint header".into()));
-    }
-    let word = |at: usize, n: usize| {
-        let mut b = [0u8; 8];
-        b[..n].copy_from_slice(&bytes[at..at + n]);
-        u64::from_le_bytes(b)
-    };
-    let version = word(MAGIC.len(), 4) as u32;
-    if version != VERSION {
-        return Err(foreign(format!(
-            "format version {version}, this rockdem reads {VERSION}"
-        )));
-    }
-    let len = word(MAGIC.len() + 4, 8) as usize;
-    let sum = word(MAGIC.len() + 12, 8);
-    let payload = &bytes[HEADER..];
-    if payload.len() != len {
-        return Err(foreign(format!(
-            "{} bytes of payload where the header says {len} (truncated?)",
-            payload.len()
-        )));
-    }
-    if fnv1a(payload) != sum {
-        return Err(foreign("its checksum does not match (corrupted)".into()));
-    }
+    let payload = unframe(&bytes, "checkpoint", MAGIC, VERSION).map_err(foreign)?;
     let cp: Checkpoint =
         postcard::from_bytes(payload).map_err(|e| foreign(format!("cannot decode it: {e}")))?;
     if &cp.scene != scene {

@@ -4,6 +4,7 @@ pub mod checkpoint;
 pub mod error;
 pub mod lab;
 pub mod output;
+pub mod packings;
 pub mod palette;
 #[cfg(feature = "plots")]
 pub mod plot;

@@ -8,8 +8,9 @@ use crate::dem::guard::{self, Divergence, GUARD_INTERVAL};
 use crate::dem::solver::Solver;
 use crate::lab_test::loading::{Control, LabTest, Progress, TestRecord};
 use crate::lab_test::measurement::{analyse, CompressionResults};
+use crate::lab_test::packed::PackingStore;
 use crate::lab_test::snapshot::Snapshot;
-use crate::lab_test::specimen::{build, solver_for, GenesisStage, Specimen};
+use crate::lab_test::specimen::{build_with, solver_for, GenesisStage, Specimen};
 use crate::scene::{Scene, TestKind};
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
@@ -117,14 +118,27 @@ pub struct Silent;
 impl JobObserver for Silent {}
 
 pub fn run(scene: &Scene, observer: &mut dyn JobObserver) -> Result<JobOutcome, JobError> {
-    run_from(scene, None, observer)
+    execute(scene, None, observer, None)
+}
+
+/// `run`, its packing taken from (or left in) `packings`: what a study's runs share.
+pub fn run_with(
+    scene: &Scene,
+    observer: &mut dyn JobObserver,
+    packings: &dyn PackingStore,
+) -> Result<JobOutcome, JobError> {
+    execute(scene, None, observer, Some(packings))
 }
 
 /// Genesis and the set-up of the scene's test (a biaxial test is consolidated first): the test at
 /// step 0 and a solver prepared for it. Batch jobs and the GUI's live run start from here, so
 /// they run the same test.
-pub fn new_test(scene: &Scene, genesis: &mut dyn FnMut(GenesisStage)) -> (LabTest, Solver) {
-    let (mut specimen, mut solver) = build(scene, genesis);
+pub fn new_test(
+    scene: &Scene,
+    genesis: &mut dyn FnMut(GenesisStage),
+    packings: Option<&dyn PackingStore>,
+) -> (LabTest, Solver) {
+    let (mut specimen, mut solver) = build_with(scene, genesis, packings);
     if scene.loading.test == TestKind::Biaxial {
         solver.invalidate();
         crate::lab_test::loading::consolidate(
@@ -149,6 +163,15 @@ pub fn run_from(
     resume: Option<Checkpoint>,
     observer: &mut dyn JobObserver,
 ) -> Result<JobOutcome, JobError> {
+    execute(scene, resume, observer, None)
+}
+
+fn execute(
+    scene: &Scene,
+    resume: Option<Checkpoint>,
+    observer: &mut dyn JobObserver,
+    packings: Option<&dyn PackingStore>,
+) -> Result<JobOutcome, JobError> {
     let t0 = Instant::now();
     let (mut test, mut solver, genesis_s, test_s_before) = match resume {
         Some(cp) => {
@@ -158,7 +181,7 @@ pub fn run_from(
             (test, solver, cp.genesis_s, cp.test_s)
         }
         None => {
-            let (test, solver) = new_test(scene, &mut |s| observer.genesis(s));
+            let (test, solver) = new_test(scene, &mut |s| observer.genesis(s), packings);
             (test, solver, t0.elapsed().as_secs_f64(), 0.0)
         }
     };

@@ -5,6 +5,7 @@ pub mod dfn;
 pub mod job;
 pub mod loading;
 pub mod measurement;
+pub mod packed;
 pub mod packing;
 pub mod pattern;
 pub mod snapshot;

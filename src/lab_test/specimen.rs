@@ -29,6 +29,7 @@ use crate::dem::model::{Model, MAX_WALLS};
 use crate::dem::particles::Particles;
 use crate::dem::solver::{Solver, TimeStep};
 use crate::dem::walls::{Wall, WallRole};
+use crate::lab_test::packed::{packing_key, Packed, PackingStore};
 use crate::lab_test::packing::{
     box_corners, cell_order, enlarge_floaters, expand, floaters, install_isotropic_stress, Budgets,
     EXPANSION_STAGES, INITIAL_RADIUS_FACTOR, ISOTROPIC_STAGE, SETTLED_ENERGY_RATIO,
@@ -132,79 +133,51 @@ pub fn solver_for(scene: &Scene) -> Solver {
 
 /// Builds the specimen a scene describes.
 pub fn build(scene: &Scene, progress: &mut dyn FnMut(GenesisStage)) -> (Specimen, Solver) {
+    build_with(scene, progress, None)
+}
+
+/// `build`, taking the packing from `packings` when it holds this scene's (`packed`), and
+/// leaving it there when it did not.
+pub fn build_with(
+    scene: &Scene,
+    progress: &mut dyn FnMut(GenesisStage),
+    packings: Option<&dyn PackingStore>,
+) -> (Specimen, Solver) {
     let spec = &scene.specimen;
     let mat = &scene.material;
     let mut rng = ChaCha8Rng::seed_from_u64(scene.seed);
     let (w, h) = (spec.width_m, spec.height_m);
     let r_min = spec.r_min_m;
     let r_max = r_min * spec.r_max_over_r_min;
-
-    let target_area = (1.0 - spec.porosity) * w * h;
-    let mut radii = Vec::new();
-    let mut area = 0.0;
-    loop {
-        let r = if r_max > r_min {
-            rng.random_range(r_min..r_max)
-        } else {
-            r_min
+    let key = packing_key(scene);
+    let (mut model, mut solver, mut stages, floaters_enlarged) =
+        match packings.and_then(|store| store.load(key)) {
+            Some(packed) => {
+                rng.set_word_pos(packed.rng_word_pos);
+                let model = packed.model;
+                (
+                    model,
+                    solver_for(scene),
+                    packed.stages,
+                    packed.floaters_enlarged,
+                )
+            }
+            None => {
+                let (model, solver, stages, enlarged) = pack(scene, &mut rng, progress);
+                if let Some(store) = packings {
+                    store.save(
+                        key,
+                        &Packed {
+                            model: model.clone(),
+                            stages: stages.clone(),
+                            floaters_enlarged: enlarged,
+                            rng_word_pos: rng.get_word_pos(),
+                        },
+                    );
+                }
+                (model, solver, stages, enlarged)
+            }
         };
-        let a = std::f64::consts::PI * r * r;
-        if area + a > target_area {
-            break;
-        }
-        area += a;
-        radii.push(r);
-    }
-    let scale = (target_area / area).sqrt();
-
-    let mut particles = Particles::new(spec.thickness_m, mat.density_kg_m3);
-    for &r in &radii {
-        let r0 = r * scale * INITIAL_RADIUS_FACTOR;
-        let x = rng.random_range(r0..w - r0);
-        let y = rng.random_range(r0..h - r0);
-        particles.push(DVec2::new(x, y), r0);
-    }
-    let final_radius: Vec<f64> = radii.iter().map(|r| r * scale).collect();
-
-    // Genesis runs with the genesis stiffness (the material's unless the scene fixes another);
-    // the material's stiffness is switched in once the bonds are installed.
-    let genesis_kn = spec.genesis_kn_n_per_m.unwrap_or(mat.particle_kn_n_per_m);
-    let stiffness_scale = genesis_kn / mat.particle_kn_n_per_m;
-    let grain_law =
-        LinearLaw::between_equal_particles(genesis_kn, genesis_kn / mat.kn_over_ks, 0.0);
-    let wall_law_of = |scale: f64| LinearLaw {
-        kn: series(mat.particle_kn_n_per_m, mat.wall_kn()) * scale,
-        ks: series(mat.particle_ks(), mat.wall_ks()) * scale,
-        friction: 0.0,
-        rolling: 0.0,
-    };
-    let wall_law = wall_law_of(stiffness_scale);
-    let mut model = Model::new(particles, grain_law, scene.solver.local_damping);
-    model.walls = vec![
-        Wall::new(WallRole::BottomPlaten, DVec2::new(0.0, 0.0), wall_law),
-        Wall::new(WallRole::TopPlaten, DVec2::new(0.0, h), wall_law),
-        Wall::new(WallRole::Left, DVec2::new(0.0, 0.0), wall_law),
-        Wall::new(WallRole::Right, DVec2::new(w, 0.0), wall_law),
-    ];
-    let mut solver = solver_for(scene);
-    let budgets = Budgets::across(w.max(h) / (r_min + r_max));
-    let mut stages = expand(&mut model, &mut solver, &final_radius, budgets, progress);
-    let sigma0 = spec.isotropic_stress_mpa * MPA;
-    stages.push(install_isotropic_stress(
-        &mut model,
-        &mut solver,
-        sigma0,
-        r_min,
-        budgets.iteration_steps,
-        progress,
-    ));
-    let mut floaters_enlarged = 0;
-    if spec.floaters == Floaters::Enlarge {
-        let (stage, grown) =
-            enlarge_floaters(&mut model, &mut solver, spec.min_contacts, sigma0, r_max);
-        stages.push(stage);
-        floaters_enlarged = grown;
-    }
 
     // A Brazilian disc is cut from the square packing: particles whose centres lie outside the
     // inscribed circle go first, then the floaters (so the cut edge is cleaned too).
@@ -346,7 +319,7 @@ pub fn build(scene: &Scene, progress: &mut dyn FnMut(GenesisStage)) -> (Specimen
         bonds = install_flat_joints(&mut model, fj, mat.friction, r_min, &mut rng);
     }
     for wall in &mut model.walls {
-        wall.law = wall_law_of(1.0);
+        wall.law = wall_law_of(mat, 1.0);
     }
     let census = model.contact_census();
 
@@ -427,6 +400,94 @@ pub fn build(scene: &Scene, progress: &mut dyn FnMut(GenesisStage)) -> (Specimen
         },
         solver,
     )
+}
+
+/// The platens' and walls' law: the material's disk against the wall's stiffness, in series,
+/// times `scale` (genesis may run at another stiffness), frictionless.
+fn wall_law_of(mat: &Material, scale: f64) -> LinearLaw {
+    LinearLaw {
+        kn: series(mat.particle_kn_n_per_m, mat.wall_kn()) * scale,
+        ks: series(mat.particle_ks(), mat.wall_ks()) * scale,
+        friction: 0.0,
+        rolling: 0.0,
+    }
+}
+
+/// The packing stages of genesis: radii drawn, disks placed and expanded, the isotropic stress
+/// installed, floaters enlarged where the scene asks; the model, its solver, how each stage
+/// ended and how many floaters grew.
+fn pack(
+    scene: &Scene,
+    rng: &mut ChaCha8Rng,
+    progress: &mut dyn FnMut(GenesisStage),
+) -> (Model, Solver, Vec<StageEnd>, usize) {
+    let spec = &scene.specimen;
+    let mat = &scene.material;
+    let (w, h) = (spec.width_m, spec.height_m);
+    let r_min = spec.r_min_m;
+    let r_max = r_min * spec.r_max_over_r_min;
+    let target_area = (1.0 - spec.porosity) * w * h;
+    let mut radii = Vec::new();
+    let mut area = 0.0;
+    loop {
+        let r = if r_max > r_min {
+            rng.random_range(r_min..r_max)
+        } else {
+            r_min
+        };
+        let a = std::f64::consts::PI * r * r;
+        if area + a > target_area {
+            break;
+        }
+        area += a;
+        radii.push(r);
+    }
+    let scale = (target_area / area).sqrt();
+
+    let mut particles = Particles::new(spec.thickness_m, mat.density_kg_m3);
+    for &r in &radii {
+        let r0 = r * scale * INITIAL_RADIUS_FACTOR;
+        let x = rng.random_range(r0..w - r0);
+        let y = rng.random_range(r0..h - r0);
+        particles.push(DVec2::new(x, y), r0);
+    }
+    let final_radius: Vec<f64> = radii.iter().map(|r| r * scale).collect();
+
+    // Genesis runs with the genesis stiffness (the material's unless the scene fixes another);
+    // the material's stiffness is switched in once the bonds are installed.
+    let genesis_kn = spec.genesis_kn_n_per_m.unwrap_or(mat.particle_kn_n_per_m);
+    let stiffness_scale = genesis_kn / mat.particle_kn_n_per_m;
+    let grain_law =
+        LinearLaw::between_equal_particles(genesis_kn, genesis_kn / mat.kn_over_ks, 0.0);
+    let wall_law = wall_law_of(mat, stiffness_scale);
+    let mut model = Model::new(particles, grain_law, scene.solver.local_damping);
+    model.walls = vec![
+        Wall::new(WallRole::BottomPlaten, DVec2::new(0.0, 0.0), wall_law),
+        Wall::new(WallRole::TopPlaten, DVec2::new(0.0, h), wall_law),
+        Wall::new(WallRole::Left, DVec2::new(0.0, 0.0), wall_law),
+        Wall::new(WallRole::Right, DVec2::new(w, 0.0), wall_law),
+    ];
+    let mut solver = solver_for(scene);
+    let budgets = Budgets::across(w.max(h) / (r_min + r_max));
+    let mut stages = expand(&mut model, &mut solver, &final_radius, budgets, progress);
+    let sigma0 = spec.isotropic_stress_mpa * MPA;
+    stages.push(install_isotropic_stress(
+        &mut model,
+        &mut solver,
+        sigma0,
+        r_min,
+        budgets.iteration_steps,
+        progress,
+    ));
+    let mut floaters_enlarged = 0;
+    if spec.floaters == Floaters::Enlarge {
+        let (stage, grown) =
+            enlarge_floaters(&mut model, &mut solver, spec.min_contacts, sigma0, r_max);
+        stages.push(stage);
+        floaters_enlarged = grown;
+    }
+
+    (model, solver, stages, floaters_enlarged)
 }
 
 /// Groups the disks into clusters and multiplies the strengths of the bonds inside a cluster by

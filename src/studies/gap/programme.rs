@@ -8,7 +8,9 @@ use super::observables::*;
 use super::residuals::*;
 use crate::io::error::FileError;
 use crate::io::lab::MapCrack;
+use crate::io::packings::PackingDir;
 use crate::lab_test::job;
+use crate::lab_test::packed::PackingStore;
 use crate::scene::{Scene, TestKind, MPA};
 pub use crate::studies::calibrate::Programme;
 use crate::studies::calibrate::{scaled, Measured};
@@ -133,11 +135,15 @@ pub fn brazilian_disc(scene: &Scene) -> Scene {
 /// Runs the programme on `scene`: the UCS test, then the Brazilian disc (`brazilian_disc`) and
 /// the confined test at σ3 = ratio × this run's UCS, each on its own specimen of the same seed
 /// and material.
-pub fn run_programme(scene: &Scene, p: &Programme) -> Result<ProgrammeRun> {
+pub fn run_programme(
+    scene: &Scene,
+    p: &Programme,
+    packings: &dyn PackingStore,
+) -> Result<ProgrammeRun> {
     let t0 = std::time::Instant::now();
     let mut ucs_scene = scene.clone();
     ucs_scene.loading.test = TestKind::Ucs;
-    let out = job::run(&ucs_scene, &mut job::Silent)?;
+    let out = job::run_with(&ucs_scene, &mut job::Silent, packings)?;
     let r = &out.results;
     let ucs = r.peak_stress;
     let mut o = Observables::new();
@@ -176,7 +182,7 @@ pub fn run_programme(scene: &Scene, p: &Programme) -> Result<ProgrammeRun> {
         .collect();
     super::crack_observables(&cracks, &mut o);
     if p.brazilian {
-        let out = job::run(&brazilian_disc(scene), &mut job::Silent)?;
+        let out = job::run_with(&brazilian_disc(scene), &mut job::Silent, packings)?;
         let st = crate::io::output::brazilian_tensile_strength(out.results.peak_stress);
         o.insert("tensile_ratio".into(), st / ucs);
     }
@@ -185,7 +191,7 @@ pub fn run_programme(scene: &Scene, p: &Programme) -> Result<ProgrammeRun> {
         c.loading.test = TestKind::Biaxial;
         let s3 = ratio * ucs;
         c.loading.confining_stress_mpa = s3 / MPA;
-        let out = job::run(&c, &mut job::Silent)?;
+        let out = job::run_with(&c, &mut job::Silent, packings)?;
         o.insert(
             "confinement_gain".into(),
             (out.results.peak_stress - ucs) / s3,
@@ -218,7 +224,7 @@ pub fn run_cached(dir: &Path, name: &str, scene: &Scene, p: &Programme) -> Resul
         return Ok(run);
     }
     std::fs::create_dir_all(&runs).map_err(FileError::io("create", &runs))?;
-    let run = run_programme(scene, p).map_err(|e| GapError::Run {
+    let run = run_programme(scene, p, &PackingDir::of_study(dir)).map_err(|e| GapError::Run {
         name: name.to_string(),
         source: Box::new(e),
     })?;
