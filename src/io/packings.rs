@@ -42,10 +42,11 @@ impl PackingStore for PackingDir {
         let path = self.path(key);
         // A unique staging name: two runs that built the same packing at once both rename a
         // whole file over it.
+        let thread = format!("{:?}", std::thread::current().id());
+        let thread: String = thread.chars().filter(char::is_ascii_digit).collect();
         let tmp = self.dir.join(format!(
-            "{key:016x}.{}.{:?}.tmp",
-            std::process::id(),
-            std::thread::current().id()
+            "{key:016x}.{}-{thread}.partial",
+            std::process::id()
         ));
         let saved = std::fs::create_dir_all(&self.dir)
             .and_then(|_| std::fs::write(&tmp, frame(MAGIC, PACKED_VERSION, &payload)))
