@@ -360,7 +360,8 @@ impl Slurm {
                     progress(Event::Complete(&units.units[i].name));
                 }
             }
-            // A task gone from the queue without its output file here ran where DIR is not.
+            // A task gone from the queue without its output file here ran where DIR is not
+            // visible.
             for (&u, &(job, k, n)) in &owner {
                 if done.contains(&u) || live.contains(&(job, k)) {
                     continue;
@@ -368,7 +369,9 @@ impl Slurm {
                 let out_file = slurm_dir
                     .join(format!("sub-{n}"))
                     .join(format!("task-{k}.out"));
-                if !out_file.exists() {
+                // A task cancelled before it started leaves no file either: that is a failed
+                // unit (reported below), not a file system the node cannot see.
+                if !out_file.exists() && !task_state(job, k).starts_with("CANCELLED") {
                     return Err(ClusterError::NotShared {
                         task: format!("{job}_{k}"),
                         out_file,
