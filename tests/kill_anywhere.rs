@@ -156,9 +156,10 @@ fn a_sweep_killed_anywhere_resumes_to_the_same_table() {
         25,
     );
     same_bytes(&whole, &killed, &["sweep.csv"]);
+    // Every run folder (the study's packings folder is not one).
     for s in std::fs::read_dir(&whole).unwrap() {
         let s = s.unwrap().path();
-        if s.is_dir() {
+        if s.join("summary.json").is_file() {
             let name = s.file_name().unwrap().to_str().unwrap();
             same_bytes(
                 &s,
