@@ -6,7 +6,7 @@
 //! the header before a byte of it is decoded.
 
 use crate::lab_test::job::Checkpoint;
-use crate::scene::Scene;
+use crate::scene::{fnv1a, Scene};
 use std::path::{Path, PathBuf};
 
 /// A checkpoint that could not be saved or used.
@@ -35,13 +35,6 @@ pub const MAGIC: &[u8; 8] = b"RDEMCKPT";
 /// The checkpoint format; bump it whenever `job::Checkpoint` or anything in it changes shape.
 pub const VERSION: u32 = 2;
 const HEADER: usize = 8 + 4 + 8 + 8;
-
-/// FNV-1a, 64 bits: a cheap checksum that any flipped or lost byte changes.
-fn fnv1a(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| {
-        (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3)
-    })
-}
 
 /// `payload` behind a header: `magic`, `version` (u32 LE), the payload's length (u64 LE) and
 /// its FNV-1a checksum (u64 LE). Checkpoints and stored packings are written so.

@@ -34,17 +34,13 @@ pub struct Packed {
 /// under its own key. The whole material is in it, strengths included, though only its
 /// stiffness and density act before the bonds: a wider key costs reuse, never correctness.
 pub fn packing_key(scene: &Scene) -> u64 {
-    let text = serde_json::to_string(&(
+    crate::scene::fingerprint(&(
         PACKED_VERSION,
         scene.seed,
         &scene.specimen,
         &scene.material,
         &scene.solver,
     ))
-    .expect("scenes serialise");
-    text.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| {
-        (h ^ b as u64).wrapping_mul(0x0100_0000_01b3)
-    })
 }
 
 /// Where packings are kept between runs. `load` answers None for a key it does not hold (or

@@ -149,14 +149,13 @@ pub fn build_with(
     let (w, h) = (spec.width_m, spec.height_m);
     let r_min = spec.r_min_m;
     let r_max = r_min * spec.r_max_over_r_min;
-    let key = packing_key(scene);
+    let stored = packings.map(|store| (store, packing_key(scene)));
     let (mut model, mut solver, mut stages, floaters_enlarged) =
-        match packings.and_then(|store| store.load(key)) {
+        match stored.and_then(|(store, key)| store.load(key)) {
             Some(packed) => {
                 rng.set_word_pos(packed.rng_word_pos);
-                let model = packed.model;
                 (
-                    model,
+                    packed.model,
                     solver_for(scene),
                     packed.stages,
                     packed.floaters_enlarged,
@@ -164,7 +163,7 @@ pub fn build_with(
             }
             None => {
                 let (model, solver, stages, enlarged) = pack(scene, &mut rng, progress);
-                if let Some(store) = packings {
+                if let Some((store, key)) = stored {
                     store.save(
                         key,
                         &Packed {

@@ -102,6 +102,23 @@ impl Scene {
 
 pub const MPA: f64 = 1.0e6;
 
+/// FNV-1a, 64 bits: a cheap checksum that any flipped or lost byte changes.
+pub fn fnv1a(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| {
+        (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3)
+    })
+}
+
+/// A fingerprint of scene data (`fnv1a` of its JSON): what a cache keys its entries by, so that
+/// an entry is used only for the very inputs it was made from.
+pub fn fingerprint(data: &impl Serialize) -> u64 {
+    fnv1a(
+        serde_json::to_string(data)
+            .expect("scene data serialises")
+            .as_bytes(),
+    )
+}
+
 impl Scene {
     /// Parses and validates a scene; `file` names the source in errors.
     pub fn from_ron_str(text: &str, file: &str) -> Result<Scene, SceneError> {

@@ -30,9 +30,10 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
-/// Wall seconds per disk for one test on one core, about: the Heishan UCS test (10,000 disks,
-/// 0.1 m/s) runs in 100–220 s on one core of the reference machine (README).
-pub const SECONDS_PER_PARTICLE_TEST: f64 = 0.02;
+/// Core-seconds per disk for one test, about: the slowest test per disk measured, the Heishan
+/// UCS test (~9,400 disks, 0.1 m/s, 1 % strain to the peak: 125 s on 2 threads, README), is
+/// 0.027; a REV specimen or a gap programme's tests cost less per disk.
+pub const SECONDS_PER_PARTICLE_TEST: f64 = 0.03;
 /// How far over that estimate a task may run before Slurm stops it.
 pub const ESTIMATE_SAFETY: f64 = 4.0;
 const MIN_TIME_LIMIT_MIN: u64 = 10;
@@ -150,20 +151,6 @@ fn minutes(limit: u64) -> String {
     format!("{}:{:02}:00", limit / 60, limit % 60)
 }
 
-/// The wall seconds a finished unit took (its summary's or run's `wall_s`).
-fn wall_s(dir: &Path, unit: &Unit) -> Option<f64> {
-    let path = match unit.work {
-        Work::Test { .. } => dir.join(&unit.name).join("summary.json"),
-        Work::Programme { .. } => dir.join(unit.output()),
-    };
-    #[derive(Deserialize)]
-    struct Timed {
-        wall_s: f64,
-    }
-    let text = std::fs::read_to_string(path).ok()?;
-    serde_json::from_str::<Timed>(&text).ok().map(|t| t.wall_s)
-}
-
 /// Each unit's latest task: (job, task, submission).
 fn owners(submissions: &[Submission]) -> BTreeMap<usize, (u64, usize, usize)> {
     submissions
@@ -202,8 +189,7 @@ impl Slurm {
         let measured = units
             .units
             .iter()
-            .filter(|u| u.is_complete(dir))
-            .filter_map(|u| wall_s(dir, u))
+            .filter_map(|u| u.finished_wall_s(dir))
             .fold(None::<f64>, |m, w| Some(m.map_or(w, |m| m.max(w))));
         let minutes = match measured {
             Some(w) => 3.0 * w / 60.0 + 5.0,

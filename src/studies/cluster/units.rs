@@ -60,6 +60,17 @@ impl Unit {
         }
     }
 
+    /// The wall seconds it took, when it is complete in `dir` (one read of its output).
+    pub fn finished_wall_s(&self, dir: &Path) -> Option<f64> {
+        match &self.work {
+            Work::Test { .. } => stamp(&dir.join(&self.name).join("summary.json"))?.wall_s,
+            Work::Programme { key, .. } => {
+                let s = stamp(&dir.join(self.output()))?;
+                (s.key == *key).then_some(s.wall_s).flatten()
+            }
+        }
+    }
+
     /// About how many disks its specimen holds (for a time limit).
     pub fn particles(&self) -> f64 {
         let scene = match &self.work {
@@ -92,16 +103,22 @@ pub fn test_complete(dir: &Path, name: &str) -> bool {
 
 /// Whether `DIR/runs/NAME.json` holds a run of the scene and programme with this key.
 pub fn programme_complete(dir: &Path, name: &str, key: u64) -> bool {
-    #[derive(Deserialize)]
-    struct Keyed {
-        #[serde(default)]
-        key: u64,
-    }
-    let path = dir.join("runs").join(format!("{name}.json"));
-    std::fs::read_to_string(path)
-        .ok()
-        .and_then(|text| serde_json::from_str::<Keyed>(&text).ok())
-        .is_some_and(|k| k.key == key)
+    stamp(&dir.join("runs").join(format!("{name}.json"))).is_some_and(|s| s.key == key)
+}
+
+/// What a finished output says of itself: the key it was made under (a programme's; 0 for a
+/// test's summary) and the wall seconds it took.
+#[derive(Deserialize)]
+struct Stamp {
+    #[serde(default)]
+    key: u64,
+    #[serde(default)]
+    wall_s: Option<f64>,
+}
+
+fn stamp(path: &Path) -> Option<Stamp> {
+    let text = std::fs::read_to_string(path).ok()?;
+    serde_json::from_str(&text).ok()
 }
 
 /// `DIR/units.json`: every unit the study has asked for, in the order it asked.
@@ -269,8 +286,11 @@ mod tests {
         std::fs::create_dir_all(dir.join("runs")).unwrap();
         std::fs::write(dir.join("runs/p.json"), "{\"key\": 41}").unwrap();
         assert!(!p.is_complete(dir), "another run's key");
-        std::fs::write(dir.join("runs/p.json"), "{\"key\": 42}").unwrap();
+        std::fs::write(dir.join("runs/p.json"), "{\"key\": 42, \"wall_s\": 3.5}").unwrap();
         assert!(p.is_complete(dir));
+        assert_eq!(p.finished_wall_s(dir), Some(3.5));
+        std::fs::write(dir.join("runs/p.json"), "{\"key\": 41, \"wall_s\": 3.5}").unwrap();
+        assert_eq!(p.finished_wall_s(dir), None, "another run's time is not this unit's");
     }
 
     #[test]

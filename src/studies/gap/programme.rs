@@ -106,10 +106,7 @@ const PROGRAMME_VERSION: u32 = 2;
 /// and programme as JSON), so that a cache entry under a reused name is never taken for a
 /// different run.
 pub fn run_key(scene: &Scene, p: &Programme) -> u64 {
-    let text = serde_json::to_string(&(PROGRAMME_VERSION, scene, p)).expect("scenes serialise");
-    text.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| {
-        (h ^ b as u64).wrapping_mul(0x0100_0000_01b3)
-    })
+    crate::scene::fingerprint(&(PROGRAMME_VERSION, scene, p))
 }
 
 /// The scene with about `particles` disks in its specimen (Rmin from the area, as the REV
@@ -246,7 +243,7 @@ fn read_cached(path: &Path, key: u64) -> Option<ProgrammeRun> {
 }
 
 /// Runs named programmes, each cached in `dir/runs/NAME.json`: `parallel` at a time on this
-/// machine, or as a Slurm job array when `cluster` is set (then `stage` names the array).
+/// machine, or as a Slurm job array when `cluster` is set (its stage named by `stage_of`).
 pub struct Runner<'a> {
     pub dir: PathBuf,
     pub parallel: usize,
