@@ -290,7 +290,11 @@ mod tests {
         assert!(p.is_complete(dir));
         assert_eq!(p.finished_wall_s(dir), Some(3.5));
         std::fs::write(dir.join("runs/p.json"), "{\"key\": 41, \"wall_s\": 3.5}").unwrap();
-        assert_eq!(p.finished_wall_s(dir), None, "another run's time is not this unit's");
+        assert_eq!(
+            p.finished_wall_s(dir),
+            None,
+            "another run's time is not this unit's"
+        );
     }
 
     #[test]
