@@ -460,7 +460,8 @@ pub fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<()> {
 }
 
 /// `curve.csv`: step, time_s, strain_axial, strain_lateral, stress_mpa, cracks_tensile,
-/// cracks_shear, then the platen stresses and energies behind the quasi-static checks.
+/// cracks_shear, then the platen stresses and energies behind the quasi-static checks, and the
+/// platen speed (`loading.control`).
 pub fn write_curve(path: &Path, curve: &[CurveRow]) -> Result<()> {
     let mut w = CsvOut::create(path)?;
     w.row([
@@ -478,6 +479,7 @@ pub fn write_curve(path: &Path, curve: &[CurveRow]) -> Result<()> {
         "stress_lateral_mpa",
         "kinetic_energy_j",
         "strain_energy_j",
+        "platen_speed_m_s",
     ])?;
     for r in curve {
         w.row([
@@ -495,6 +497,7 @@ pub fn write_curve(path: &Path, curve: &[CurveRow]) -> Result<()> {
             format!("{:.6}", r.stress_lateral / MPA),
             format!("{:.6e}", r.kinetic_energy),
             format!("{:.6e}", r.strain_energy),
+            format!("{:.6e}", r.platen_speed),
         ])?;
     }
     w.finish()?;

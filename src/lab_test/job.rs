@@ -282,7 +282,7 @@ fn execute(
 fn check_budget(scene: &Scene, test: &LabTest, genesis_s: f64) -> Result<(), JobError> {
     let model = &test.specimen.model;
     let dt = model.dt;
-    let velocity = scene.loading.platen_velocity_m_s;
+    let velocity = test.speed.fastest();
     let per_step_over_r = velocity * dt / scene.specimen.r_min_m;
     if per_step_over_r > MAX_PLATEN_STEP_OVER_R_MIN {
         return Err(JobError::PlatenTooFast {
@@ -294,9 +294,11 @@ fn check_budget(scene: &Scene, test: &LabTest, genesis_s: f64) -> Result<(), Job
         });
     }
     // The ramp averages half the speed; the stop rule usually ends a test well before the
-    // strain limit, so this is the most, not the expected.
+    // strain limit, so this is the most, not the expected. An adaptive speed is counted at the
+    // scene's speed: it runs faster while elastic and may run slower where the checks ask.
     let travel_m = scene.loading.max_axial_strain * test.specimen.height;
-    let predicted = travel_m / (velocity * dt) + 0.5 * scene.loading.ramp_steps as f64;
+    let speed = scene.loading.platen_velocity_m_s;
+    let predicted = travel_m / (speed * dt) + 0.5 * scene.loading.ramp_steps as f64;
     if predicted > scene.solver.max_steps as f64 {
         let genesis_rate =
             model.particles.len() as f64 * test.specimen.genesis_steps as f64 / genesis_s.max(1e-9);
@@ -305,7 +307,7 @@ fn check_budget(scene: &Scene, test: &LabTest, genesis_s: f64) -> Result<(), Job
             predicted,
             limit: scene.solver.max_steps,
             travel_m,
-            velocity,
+            velocity: speed,
             dt,
             hours,
         });

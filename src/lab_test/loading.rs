@@ -19,9 +19,10 @@ use crate::dem::bonds::CrackKind;
 use crate::dem::model::Model;
 use crate::dem::servo::hold_walls;
 use crate::dem::solver::Solver;
-use crate::dem::walls::{ramped_speed, Servo, WallRole};
+use crate::dem::walls::{Servo, WallRole};
 use crate::lab_test::ae::Crack;
 use crate::lab_test::specimen::Specimen;
+use crate::lab_test::speed_control::{PlatenSpeed, Reading};
 use crate::scene::Loading;
 use crate::scene::MPA;
 use glam::DVec2;
@@ -54,6 +55,9 @@ pub struct CurveRow {
     pub kinetic_energy: f64,
     /// Elastic energy in the contact springs, J.
     pub strain_energy: f64,
+    /// Top-platen speed at this row, m/s (`loading.control`).
+    #[serde(default)]
+    pub platen_speed: f64,
 }
 
 impl CurveRow {
@@ -150,6 +154,8 @@ pub struct LabTest {
     /// The smallest critical time step the solver has seen during the test, s. Kept here, with
     /// the test, so that a resumed test (a fresh solver) reports the same as an uninterrupted one.
     pub min_critical_dt: f64,
+    /// The platen's speed law and its state.
+    pub speed: PlatenSpeed,
 }
 
 impl LabTest {
@@ -170,6 +176,9 @@ impl LabTest {
         let w0 = Self::width_of(model, &specimen, sides);
         let t0 = model.time;
         let start_positions = model.particles.body.iter().map(|b| b.pos).collect();
+        let mass: f64 = model.particles.mass.iter().sum();
+        let bulk_density = mass / (specimen.width * h0 * model.particles.thickness);
+        let speed = PlatenSpeed::new(loading, h0, bulk_density, model.bond_count());
         Self {
             start_positions,
             specimen,
@@ -188,6 +197,7 @@ impl LabTest {
             stress: 0.0,
             stop: None,
             min_critical_dt: f64::INFINITY,
+            speed,
         }
     }
 
@@ -216,7 +226,7 @@ impl LabTest {
         let loading = &self.loading;
         let model = &mut self.specimen.model;
         let area = self.specimen.width * model.particles.thickness;
-        let v = ramped_speed(loading.platen_velocity_m_s, self.steps, loading.ramp_steps);
+        let v = self.speed.at(self.steps);
         model.walls[self.top].vel = DVec2::new(0.0, -v);
         model.walls[self.bottom].vel = DVec2::ZERO;
         let mut stress_lateral = 0.0;
@@ -264,11 +274,20 @@ impl LabTest {
                 cracks_joint_shear: self.counts[CrackKind::JointShear.index()],
                 kinetic_energy: model.particles.kinetic_energy(),
                 strain_energy: model.strain_energy(),
+                platen_speed: v,
             };
             self.curve.push(row);
             if stress > 0.0 && (s_top - s_bottom).abs() <= PEAK_BALANCE * stress {
                 self.peak = self.peak.max(stress);
             }
+            let reading = Reading {
+                row: &row,
+                peak_stress: self.peak,
+                broken: self.counts.iter().sum(),
+                dt: model.dt,
+                steps_per_row: loading.record_every_steps,
+            };
+            self.speed.observe(&reading, self.steps);
             if self.peak > 0.0 && stress < loading.stop_fraction * self.peak {
                 self.stop = Some(StopReason::PostPeak);
             }

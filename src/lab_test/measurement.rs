@@ -319,6 +319,7 @@ mod tests {
             cracks_joint_shear: 0,
             kinetic_energy: 0.0,
             strain_energy: 0.0,
+            platen_speed: 0.0,
         }
     }
 

@@ -10,3 +10,4 @@ pub mod packing;
 pub mod pattern;
 pub mod snapshot;
 pub mod specimen;
+pub mod speed_control;

@@ -28,6 +28,10 @@ pub struct Loading {
     pub platen_velocity_m_s: f64,
     /// Steps over which the platen speed ramps linearly from 0. Default 2000.
     pub ramp_steps: u64,
+    /// How the speed is set after the ramp: `Fixed` at `platen_velocity_m_s`, or `Adaptive`
+    /// (faster while the specimen is elastic, slower where the quasi-static checks ask for it;
+    /// `lab_test::speed_control`). Default Fixed.
+    pub control: SpeedControl,
     /// The test stops once the post-peak stress falls below this fraction of the peak, in (0, 1).
     /// Default 0.7; a Brazilian test wants `BRAZILIAN_STOP_FRACTION`.
     pub stop_fraction: f64,
@@ -64,12 +68,56 @@ impl Default for Loading {
             confining_stress_mpa: 0.0,
             platen_velocity_m_s: 0.1,
             ramp_steps: 2000,
+            control: SpeedControl::Fixed,
             stop_fraction: 0.7,
             max_axial_strain: 0.05,
             record_every_steps: 50,
             platen_balance_tolerance: 0.05,
             energy_ratio_tolerance: 0.01,
             jaw_friction: 0.5,
+        }
+    }
+}
+
+/// How the platen speed is set once the start-up ramp is over.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Default)]
+pub enum SpeedControl {
+    /// `loading.platen_velocity_m_s` for the whole test.
+    #[default]
+    Fixed,
+    /// The speed follows what the test measures, as a laboratory machine runs fast in load
+    /// control while the rock is elastic and switches to a slow displacement rate near the peak:
+    /// up to `max_factor` × `platen_velocity_m_s` while the quasi-static checks hold with room to
+    /// spare and the rock has hardly cracked, never above `platen_velocity_m_s` once it cracks,
+    /// and down to `min_factor` × it where the checks call for it (`lab_test::speed_control`).
+    Adaptive(AdaptiveSpeed),
+}
+
+/// The adaptive platen speed's settings (`loading.control: Adaptive((...))`).
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct AdaptiveSpeed {
+    /// Fastest speed, as a multiple of `loading.platen_velocity_m_s`, at least 1. Default 8.
+    pub max_factor: f64,
+    /// Slowest speed, as a multiple of `loading.platen_velocity_m_s`, in (0, 1]. Default 0.02.
+    pub min_factor: f64,
+    /// Once this fraction of the bonds present at the start of the test has broken, the speed is
+    /// at most `loading.platen_velocity_m_s`: the cracking that leads to the peak runs at the
+    /// scene's speed. In [0, 1]. Default 2e-4.
+    pub cracking_fraction: f64,
+    /// The speed is set so that each quasi-static check reads at most this fraction of its
+    /// tolerance (`loading.platen_balance_tolerance`, `loading.energy_ratio_tolerance`), in
+    /// (0, 1]. Default 0.5.
+    pub margin: f64,
+}
+
+impl Default for AdaptiveSpeed {
+    fn default() -> Self {
+        Self {
+            max_factor: 8.0,
+            min_factor: 0.02,
+            cracking_fraction: 2e-4,
+            margin: 0.5,
         }
     }
 }

@@ -124,6 +124,39 @@ impl Scene {
             l.platen_balance_tolerance,
         )?;
         positive("loading.energy_ratio_tolerance", l.energy_ratio_tolerance)?;
+        if let SpeedControl::Adaptive(a) = &l.control {
+            let within = |field: &str, v: f64, ok: bool, why: &str| {
+                if ok {
+                    Ok(())
+                } else {
+                    bad(&format!("loading.control.{field}"), format!("{v}"), why)
+                }
+            };
+            within(
+                "max_factor",
+                a.max_factor,
+                a.max_factor >= 1.0 && a.max_factor.is_finite(),
+                "must be at least 1 (a multiple of loading.platen_velocity_m_s)",
+            )?;
+            within(
+                "min_factor",
+                a.min_factor,
+                a.min_factor > 0.0 && a.min_factor <= 1.0,
+                "must lie in (0, 1] (a fraction of loading.platen_velocity_m_s)",
+            )?;
+            within(
+                "cracking_fraction",
+                a.cracking_fraction,
+                (0.0..=1.0).contains(&a.cracking_fraction),
+                "must lie in [0, 1] (a fraction of the bonds)",
+            )?;
+            within(
+                "margin",
+                a.margin,
+                a.margin > 0.0 && a.margin <= 1.0,
+                "must lie in (0, 1] (a fraction of each quasi-static tolerance)",
+            )?;
+        }
         non_negative("loading.confining_stress_mpa", l.confining_stress_mpa)?;
         if l.test == TestKind::Brazilian && (s.width_m - s.height_m).abs() > 1e-12 * s.width_m {
             return bad(
