@@ -5,8 +5,8 @@
 
 use rockdem::io::checkpoint;
 use rockdem::lab_test::job::{new_test, Checkpoint};
-use rockdem::lab_test::specimen::solver_for;
 use rockdem::lab_test::loading::{LabTest, TestRecord};
+use rockdem::lab_test::specimen::solver_for;
 use rockdem::scene::{AdaptiveSpeed, Scene, SpeedControl};
 
 fn scene(control: SpeedControl) -> Scene {
@@ -27,7 +27,9 @@ fn run(scene: &Scene, threads: usize) -> TestRecord {
         .unwrap();
     pool.install(|| {
         let (mut test, mut solver) = new_test(scene, &mut |_| {}, None);
-        test.run(&mut solver, &mut |_| rockdem::lab_test::loading::Control::Continue);
+        test.run(&mut solver, &mut |_| {
+            rockdem::lab_test::loading::Control::Continue
+        });
         test.record()
     })
 }
@@ -64,7 +66,9 @@ fn an_adaptive_test_saved_half_way_and_resumed_goes_on_as_if_never_stopped() {
     let mut resumed: LabTest = checkpoint::load(&path, &s).unwrap().test;
     let mut fresh = solver_for(&s);
     fresh.prepare(&mut resumed.specimen.model);
-    resumed.run(&mut fresh, &mut |_| rockdem::lab_test::loading::Control::Continue);
+    resumed.run(&mut fresh, &mut |_| {
+        rockdem::lab_test::loading::Control::Continue
+    });
     assert!(same(&resumed.record(), &whole));
     let _ = std::fs::remove_dir_all(&dir);
 }

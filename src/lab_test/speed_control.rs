@@ -16,9 +16,14 @@
 //!    `loading.energy_ratio_tolerance`) (a dynamic imbalance grows with the speed, the kinetic
 //!    energy of the specimen's motion with its square, so both readings grow about in proportion
 //!    to the speed).
-//! 2. **Ceiling**: `max_factor` × the scene's speed while fewer than `cracking_fraction` of the
-//!    bonds present at the start have broken; the scene's speed from then on — the cracking that
-//!    leads to the peak runs no faster than the fixed-speed test would run it.
+//! 2. **Ceiling and floor**, from the AE: the ceiling is `max_factor` × the scene's speed while
+//!    the rock is intact and falls geometrically with the share of `cracking_fraction` of the
+//!    bonds that has broken (`max_factor`^(1 − share)), to the scene's speed once that share is
+//!    reached — the cracking that leads to the peak runs no faster than the fixed-speed test
+//!    would run it, and the platen slows as the AE begins rather than all at once, which would
+//!    itself send a step through the specimen. The floor is the scene's speed until then (at low
+//!    stress the platens read the start-up ringing, which no check counts below a fifth of the
+//!    peak) and `min_factor` × it from then on.
 //! 3. **Target**: the speed at which the checks would read `margin` of their tolerance, taking
 //!    `q` to grow in proportion to the speed (the envelope is kept of `q` per unit speed, so a
 //!    reading taken at a higher speed counts for what it would read at the new one), capped by
@@ -158,18 +163,24 @@ impl PlatenSpeed {
         if row.stress < POST_PEAK_HOLD * reading.peak_stress {
             return;
         }
-        let cracking = reading.broken as f64 >= a.rule.cracking_fraction * a.bonds as f64;
-        let ceiling = if ramping || cracking {
+        // How far the rock has gone towards the cracking phase: 0 intact, 1 once
+        // `cracking_fraction` of its bonds have broken.
+        let cracking = if a.rule.cracking_fraction > 0.0 && a.bonds > 0 {
+            reading.broken as f64 / (a.rule.cracking_fraction * a.bonds as f64)
+        } else {
+            f64::INFINITY
+        };
+        let ceiling = if ramping {
             base
         } else {
-            base * a.rule.max_factor
+            base * a.rule.max_factor.powf((1.0 - cracking).max(0.0))
         };
         let target = if a.sensitivity > 0.0 {
             1.0 / a.sensitivity
         } else {
             ceiling
         };
-        let floor = if reading.broken == 0 {
+        let floor = if cracking < 1.0 {
             base
         } else {
             base * a.rule.min_factor
@@ -248,14 +259,14 @@ mod tests {
     }
 
     #[test]
-    fn quiet_elastic_rows_speed_the_platen_up_to_its_ceiling_and_no_faster_than_half_again_per_transit(
+    fn quiet_elastic_rows_speed_the_platen_up_to_its_ceiling_and_no_faster_than_a_quarter_more_per_transit(
     ) {
         let mut s = PlatenSpeed::new(&adaptive(), 0.1, 2500.0, 1000);
         // E = 1e10 Pa, ρ = 2500: c = 2000 m/s, transit 5e-5 s = 500 steps = 10 rows.
         let quiet = row(1e7, 1e7, 1e7, 0.0, 1.0);
         s.observe(&reading(&quiet, 0), 200);
         let after_one = s.at(250);
-        assert!((after_one / 0.1 - 1.5f64.powf(0.1)).abs() < 1e-12);
+        assert!((after_one / 0.1 - 1.25f64.powf(0.1)).abs() < 1e-12);
         for k in 0..200 {
             s.observe(&reading(&quiet, 0), 250 + 50 * k);
         }
@@ -270,7 +281,7 @@ mod tests {
             s.observe(&reading(&quiet, 0), 200 + 50 * k);
         }
         assert!(s.at(20_000) > 0.79);
-        // 2e-4 of 1000 bonds: the first broken bond caps it.
+        // 5e-4 of 1000 bonds: the first broken bond caps it.
         for k in 0..200 {
             s.observe(&reading(&quiet, 1), 20_000 + 50 * k);
         }
@@ -302,24 +313,24 @@ mod tests {
         s.at(step)
     }
 
-    /// Bonds enough that one broken bond is AE onset but not yet the cracking phase.
-    const MANY: usize = 1_000_000;
+    /// Bonds few enough that one broken bond is the cracking phase (5e-4 of them is 0.5).
+    const FEW: usize = 1000;
 
     #[test]
     fn an_imbalance_over_the_margin_slows_the_platen_to_where_the_check_reads_the_margin() {
-        let mut s = PlatenSpeed::new(&adaptive(), 0.1, 2500.0, MANY);
+        let mut s = PlatenSpeed::new(&adaptive(), 0.1, 2500.0, FEW);
         // 10 % imbalance at 0.1 m/s against an aim of 2.5 % (half of 5 %): 0.025 m/s.
         let v = settle(&mut s, 1.0, 0.0);
         assert!((v - 0.025).abs() < 1e-9, "{v}");
         // Where no speed is quiet enough, the floor.
-        let mut s = PlatenSpeed::new(&adaptive(), 0.1, 2500.0, MANY);
+        let mut s = PlatenSpeed::new(&adaptive(), 0.1, 2500.0, FEW);
         let v = settle(&mut s, 1e4, 0.0);
         assert!((v - 0.1 * 0.02).abs() < 1e-12, "{v}");
     }
 
     #[test]
     fn kinetic_energy_counts_by_its_square_root() {
-        let mut s = PlatenSpeed::new(&adaptive(), 0.1, 2500.0, MANY);
+        let mut s = PlatenSpeed::new(&adaptive(), 0.1, 2500.0, FEW);
         // KE/SE = 0.02 at 0.1 m/s against an aim of 0.005: the speed that reads 0.005 is 0.05.
         let v = settle(&mut s, 0.0, 2.0);
         assert!((v - 0.05).abs() < 1e-9, "{v}");
@@ -327,7 +338,7 @@ mod tests {
 
     #[test]
     fn the_speed_falls_by_at_most_half_per_transit() {
-        let mut s = PlatenSpeed::new(&adaptive(), 0.1, 2500.0, MANY);
+        let mut s = PlatenSpeed::new(&adaptive(), 0.1, 2500.0, FEW);
         // Transit 10 rows; a reading asking for a hundredth of the speed.
         let r = dynamic(0.1, 4.0, 0.0);
         s.observe(&reading(&r, 1), 200);
@@ -336,10 +347,10 @@ mod tests {
     }
 
     #[test]
-    fn before_the_first_crack_the_platen_is_never_slower_than_the_scene_speed() {
-        // Before any bond breaks the platens read the start-up ringing at stresses below a
+    fn before_the_cracking_phase_the_platen_is_never_slower_than_the_scene_speed() {
+        // Before the rock cracks the platens read the start-up ringing at stresses below a
         // fifth of any peak: a 40 % imbalance then does not slow the platen below its speed.
-        let mut s = PlatenSpeed::new(&adaptive(), 0.1, 2500.0, MANY);
+        let mut s = PlatenSpeed::new(&adaptive(), 0.1, 2500.0, FEW);
         let r = dynamic(0.1, 4.0, 0.0);
         for k in 0..50 {
             s.observe(&reading(&r, 0), 200 + 50 * k);
@@ -350,8 +361,20 @@ mod tests {
     }
 
     #[test]
+    fn the_ceiling_falls_with_the_share_of_the_cracking_threshold_broken() {
+        // 5e-4 of 10,000 bonds: the cracking phase at 5 broken; at 2 the ceiling is 8^0.6 × 0.1.
+        let quiet = row(1e7, 1e7, 1e7, 0.0, 1.0);
+        let mut s = PlatenSpeed::new(&adaptive(), 0.1, 2500.0, 10_000);
+        for k in 0..400 {
+            s.observe(&reading(&quiet, 2), 200 + 50 * k);
+        }
+        let v = s.at(30_000);
+        assert!((v - 0.1 * 8f64.powf(0.6)).abs() < 1e-12, "{v}");
+    }
+
+    #[test]
     fn past_the_peak_the_speed_is_held() {
-        let mut s = PlatenSpeed::new(&adaptive(), 0.1, 2500.0, MANY);
+        let mut s = PlatenSpeed::new(&adaptive(), 0.1, 2500.0, FEW);
         let r = dynamic(0.1, 4.0, 0.0);
         let mut past = reading(&r, 1);
         past.peak_stress = 2.0 * r.stress;
@@ -367,7 +390,7 @@ mod tests {
             ramp_steps: 10_000,
             ..adaptive()
         };
-        let mut s = PlatenSpeed::new(&loading, 0.1, 2500.0, MANY);
+        let mut s = PlatenSpeed::new(&loading, 0.1, 2500.0, FEW);
         assert_eq!(s.at(5000), 0.05);
         for k in 0..20 {
             let r = dynamic(s.at(50 * k), 4.0, 0.0);

@@ -101,9 +101,13 @@ pub struct AdaptiveSpeed {
     pub max_factor: f64,
     /// Slowest speed, as a multiple of `loading.platen_velocity_m_s`, in (0, 1]. Default 0.02.
     pub min_factor: f64,
-    /// Once this fraction of the bonds present at the start of the test has broken, the speed is
-    /// at most `loading.platen_velocity_m_s`: the cracking that leads to the peak runs at the
-    /// scene's speed. In [0, 1]. Default 2e-4.
+    /// The cracking phase begins once this fraction of the bonds present at the start of the
+    /// test has broken: from then on the speed is at most `loading.platen_velocity_m_s` (the
+    /// cracking that leads to the peak runs at the scene's speed) and the checks may take it
+    /// down to `min_factor`. On the way there the ceiling falls from `max_factor` geometrically
+    /// with the broken share (half-way there: √max_factor), so the platen slows as the AE
+    /// begins, not all at once. Before it the platen never runs slower than the scene's speed.
+    /// In [0, 1]. Default 5e-4.
     pub cracking_fraction: f64,
     /// The speed is set so that each quasi-static check reads at most this fraction of its
     /// tolerance (`loading.platen_balance_tolerance`, `loading.energy_ratio_tolerance`), in
@@ -116,7 +120,7 @@ impl Default for AdaptiveSpeed {
         Self {
             max_factor: 8.0,
             min_factor: 0.02,
-            cracking_fraction: 2e-4,
+            cracking_fraction: 5e-4,
             margin: 0.5,
         }
     }
