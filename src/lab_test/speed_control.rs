@@ -230,7 +230,10 @@ mod tests {
 
     fn adaptive() -> Loading {
         Loading {
-            control: SpeedControl::Adaptive(AdaptiveSpeed::default()),
+            control: SpeedControl::Adaptive(AdaptiveSpeed {
+                min_factor: 0.02,
+                ..AdaptiveSpeed::default()
+            }),
             ramp_steps: 100,
             ..Loading::default()
         }
@@ -358,6 +361,17 @@ mod tests {
         assert_eq!(s.at(3000), 0.1);
         s.observe(&reading(&r, 1), 3000);
         assert!(s.at(3050) < 0.1, "{}", s.at(3050));
+    }
+
+    #[test]
+    fn by_default_the_checks_never_slow_the_platen_below_the_scene_speed() {
+        let loading = Loading {
+            control: SpeedControl::Adaptive(AdaptiveSpeed::default()),
+            ..Loading::default()
+        };
+        let mut s = PlatenSpeed::new(&loading, 0.1, 2500.0, FEW);
+        let v = settle(&mut s, 1e4, 0.0);
+        assert_eq!(v, 0.1);
     }
 
     #[test]

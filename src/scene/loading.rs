@@ -99,7 +99,10 @@ pub enum SpeedControl {
 pub struct AdaptiveSpeed {
     /// Fastest speed, as a multiple of `loading.platen_velocity_m_s`, at least 1. Default 8.
     pub max_factor: f64,
-    /// Slowest speed, as a multiple of `loading.platen_velocity_m_s`, in (0, 1]. Default 0.02.
+    /// Slowest speed, as a multiple of `loading.platen_velocity_m_s`, in (0, 1]: how far the
+    /// checks may slow the platen once the rock cracks. Default 1 (never slower than the scene's
+    /// speed, so never more steps than the fixed-speed test); a specimen the scene's speed
+    /// cannot keep quasi-static (a large, weak rock mass) wants less, e.g. 0.02.
     pub min_factor: f64,
     /// The cracking phase begins once this fraction of the bonds present at the start of the
     /// test has broken: from then on the speed is at most `loading.platen_velocity_m_s` (the
@@ -119,7 +122,7 @@ impl Default for AdaptiveSpeed {
     fn default() -> Self {
         Self {
             max_factor: 8.0,
-            min_factor: 0.02,
+            min_factor: 1.0,
             cracking_fraction: 5e-4,
             margin: 0.5,
         }
