@@ -17,10 +17,13 @@ pub struct RevSpec {
     /// Particles per specimen, about: Rmin follows from it and the size, so every specimen has
     /// the same resolution in particles (and coarser grains at larger sizes). Default 2000.
     pub particles: usize,
-    /// Platen speed of every test, m/s. The same at every size: the loading time to a given
-    /// strain over the wave's transit time across the specimen is ε·c/v whatever the size, so a
-    /// speed that is quasi-static for the lab specimen is for all (a fixed strain rate would make
-    /// the largest specimens dynamic). Default 0.1 (the Heishan UCS test's).
+    /// Platen speed of every test, m/s (`loading.platen_velocity_m_s` of each specimen). The
+    /// same at every size: the loading time to a strain ε over the wave's transit time across
+    /// the specimen is ε·c/v whatever the size (a fixed strain rate would make the largest
+    /// specimens dynamic). But a jointed mass peaks at a far smaller ε than the intact rock, so
+    /// the lab test's speed is not quasi-static for it; with `loading.control: Adaptive` in the
+    /// base scene the speed adapts per specimen (scenes/heishan_rev_quasi_static.ron). Default 0.1
+    /// (the Heishan UCS test's).
     pub platen_velocity_m_s: f64,
     /// Specimens run at the same time. Default 1 (each run uses every core).
     pub parallel: usize,

@@ -213,6 +213,10 @@ impl App {
                 ui.label(unit);
                 ui.end_row();
             }
+            ui.label("platen speed");
+            ui.checkbox(&mut p.adaptive_speed, "adaptive")
+                .on_hover_text("faster while the rock is elastic, the set speed once it cracks (loading.control: Adaptive)");
+            ui.end_row();
         });
         if ui
             .button("Build with these values")

@@ -7,7 +7,7 @@ use crate::app::render::Camera;
 use crate::lab_test::ae::{rate_per_stress, Crack, STRESS_BIN};
 use crate::lab_test::loading::CurveRow;
 use crate::lab_test::snapshot::Snapshot;
-use crate::scene::Scene;
+use crate::scene::{AdaptiveSpeed, Scene, SpeedControl};
 use glam::DVec2;
 
 /// The live curves.
@@ -156,6 +156,8 @@ pub struct Params {
     pub platen_velocity_m_s: String,
     pub damping: String,
     pub max_axial_strain_pct: String,
+    /// `loading.control`: Adaptive (the scene's settings, or the defaults) or Fixed.
+    pub adaptive_speed: bool,
 }
 
 impl Params {
@@ -168,6 +170,7 @@ impl Params {
             platen_velocity_m_s: fmt(scene.loading.platen_velocity_m_s),
             damping: fmt(scene.solver.local_damping),
             max_axial_strain_pct: fmt(scene.loading.max_axial_strain * 100.0),
+            adaptive_speed: matches!(scene.loading.control, SpeedControl::Adaptive(_)),
         }
     }
 
@@ -193,6 +196,11 @@ impl Params {
         s.solver.local_damping = num(&self.damping, "solver.local_damping")?;
         s.loading.max_axial_strain =
             num(&self.max_axial_strain_pct, "loading.max_axial_strain")? * 1e-2;
+        s.loading.control = match (self.adaptive_speed, base.loading.control) {
+            (false, _) => SpeedControl::Fixed,
+            (true, SpeedControl::Adaptive(a)) => SpeedControl::Adaptive(a),
+            (true, SpeedControl::Fixed) => SpeedControl::Adaptive(AdaptiveSpeed::default()),
+        };
         // Through the scene file format, so every rule of a file applies.
         Scene::from_ron_str(&s.to_ron_string(), "the run panel").map_err(|e| e.to_string())
     }
