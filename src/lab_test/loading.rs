@@ -22,7 +22,7 @@ use crate::dem::solver::Solver;
 use crate::dem::walls::{Servo, WallRole};
 use crate::lab_test::ae::Crack;
 use crate::lab_test::specimen::Specimen;
-use crate::lab_test::speed_control::{PlatenSpeed, Reading};
+use crate::lab_test::speed_control::{PlatenSpeed, Reading, RowReading};
 use crate::scene::Loading;
 use crate::scene::MPA;
 use glam::DVec2;
@@ -280,8 +280,16 @@ impl LabTest {
             if stress > 0.0 && (s_top - s_bottom).abs() <= PEAK_BALANCE * stress {
                 self.peak = self.peak.max(stress);
             }
+            let numbers = RowReading {
+                stress: row.stress,
+                imbalance: row.platen_imbalance(),
+                strain_axial: row.strain_axial,
+                kinetic_energy: row.kinetic_energy,
+                strain_energy: row.strain_energy,
+                platen_speed: row.platen_speed,
+            };
             let reading = Reading {
-                row: &row,
+                row: &numbers,
                 peak_stress: self.peak,
                 broken: self.counts.iter().sum(),
                 dt: model.dt,

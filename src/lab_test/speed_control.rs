@@ -41,7 +41,6 @@
 //! thread count.
 
 use crate::dem::walls::ramped_speed;
-use crate::lab_test::loading::CurveRow;
 use crate::scene::{AdaptiveSpeed, Loading, SpeedControl};
 use serde::{Deserialize, Serialize};
 
@@ -84,9 +83,25 @@ struct Adaptive {
 /// where no quasi-static check reads: the speed is held as it was.
 const POST_PEAK_HOLD: f64 = 0.95;
 
+/// The numbers of one recorded curve row the rule reads (`loading::CurveRow` has them all).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RowReading {
+    /// Axial stress, Pa.
+    pub stress: f64,
+    /// |σtop − σbottom| / σ.
+    pub imbalance: f64,
+    /// Axial strain.
+    pub strain_axial: f64,
+    /// Kinetic and strain energy, J.
+    pub kinetic_energy: f64,
+    pub strain_energy: f64,
+    /// The platen speed the row was taken at, m/s.
+    pub platen_speed: f64,
+}
+
 /// What one recorded row tells the speed rule.
 pub struct Reading<'a> {
-    pub row: &'a CurveRow,
+    pub row: &'a RowReading,
     /// The peak stress so far, Pa.
     pub peak_stress: f64,
     /// Bonds broken so far (every kind).
@@ -148,7 +163,7 @@ impl PlatenSpeed {
         let row = reading.row;
         let mut q: f64 = 0.0;
         if row.stress > 0.0 {
-            q = q.max(row.platen_imbalance() / (a.rule.margin * a.balance_tolerance));
+            q = q.max(row.imbalance / (a.rule.margin * a.balance_tolerance));
         }
         if row.strain_energy > 0.0 {
             let ratio = row.kinetic_energy / row.strain_energy;
@@ -195,7 +210,7 @@ impl PlatenSpeed {
 impl Adaptive {
     /// The time an elastic wave takes to cross the specimen's height, s, at the secant modulus
     /// the row reads (0 before the specimen carries load: the rule then reacts at once).
-    fn transit_s(&self, row: &CurveRow) -> f64 {
+    fn transit_s(&self, row: &RowReading) -> f64 {
         if row.stress <= 0.0 || row.strain_axial <= 0.0 {
             return 0.0;
         }
@@ -208,20 +223,11 @@ impl Adaptive {
 mod tests {
     use super::*;
 
-    fn row(stress: f64, top: f64, bottom: f64, ke: f64, se: f64) -> CurveRow {
-        CurveRow {
-            step: 0,
-            time_s: 0.0,
-            strain_axial: stress / 1e10,
-            strain_lateral: 0.0,
+    fn row(stress: f64, top: f64, bottom: f64, ke: f64, se: f64) -> RowReading {
+        RowReading {
             stress,
-            stress_top: top,
-            stress_bottom: bottom,
-            stress_lateral: 0.0,
-            cracks_tensile: 0,
-            cracks_shear: 0,
-            cracks_joint_tensile: 0,
-            cracks_joint_shear: 0,
+            imbalance: (top - bottom).abs() / stress,
+            strain_axial: stress / 1e10,
             kinetic_energy: ke,
             strain_energy: se,
             platen_speed: 0.0,
@@ -239,7 +245,7 @@ mod tests {
         }
     }
 
-    fn reading(row: &CurveRow, broken: usize) -> Reading<'_> {
+    fn reading(row: &RowReading, broken: usize) -> Reading<'_> {
         Reading {
             row,
             peak_stress: 0.0,
@@ -293,7 +299,7 @@ mod tests {
 
     /// A row whose platen imbalance is `imbalance_per_speed` × the speed, and whose kinetic over
     /// strain energy is `energy_per_speed2` × its square: the dynamic readings of a test.
-    fn dynamic(speed: f64, imbalance_per_speed: f64, energy_per_speed2: f64) -> CurveRow {
+    fn dynamic(speed: f64, imbalance_per_speed: f64, energy_per_speed2: f64) -> RowReading {
         let i = imbalance_per_speed * speed;
         let mut r = row(
             1e7,

@@ -235,6 +235,28 @@ mod tests {
         let mut ok = p;
         ok.platen_velocity_m_s = "0.05".into();
         assert_eq!(ok.apply(&s).unwrap().loading.platen_velocity_m_s, 0.05);
+        // The adaptive switch: on gives the default rule, or keeps a scene's own settings.
+        assert!(!ok.adaptive_speed);
+        ok.adaptive_speed = true;
+        let adaptive = ok.apply(&s).unwrap();
+        assert_eq!(
+            adaptive.loading.control,
+            SpeedControl::Adaptive(AdaptiveSpeed::default())
+        );
+        let mut own = adaptive.clone();
+        own.loading.control = SpeedControl::Adaptive(AdaptiveSpeed {
+            max_factor: 3.0,
+            ..AdaptiveSpeed::default()
+        });
+        let back = Params::of(&own);
+        assert!(back.adaptive_speed);
+        assert_eq!(back.apply(&own).unwrap(), own);
+        let mut off = back;
+        off.adaptive_speed = false;
+        assert_eq!(
+            off.apply(&own).unwrap().loading.control,
+            SpeedControl::Fixed
+        );
     }
 
     #[test]
