@@ -26,15 +26,17 @@
 //!    peak) and `min_factor` × it from then on.
 //! 3. **Target**: the speed at which the checks would read `margin` of their tolerance, taking
 //!    `q` to grow in proportion to the speed (the envelope is kept of `q` per unit speed, so a
-//!    reading taken at a higher speed counts for what it would read at the new one), capped by
-//!    the ceiling, floored at `min_factor` × the scene's speed.
-//!    The envelope is the largest of the last rows, fading over about one elastic-wave transit
-//!    of the specimen, so one quiet row between two loud ones does not count as quiet.
-//! 4. **Rate of change**: towards the target the speed may grow by at most half, or fall to half,
-//!    per wave transit, so a change of speed sends no step into the specimen that the checks
-//!    would then read as imbalance. The transit is H·√(ρ/E) with ρ the specimen's bulk density
-//!    and E the secant modulus of the row (the stiffness the specimen has, cracks and joints
-//!    included).
+//!    reading taken at a higher speed counts for what it would read at the new one), between
+//!    the ceiling and the floor. The envelope is the largest of the last rows, fading over
+//!    three elastic-wave transits of the specimen: longer than the delay between a change of
+//!    speed and what the platens read of it, so the rule does not chase its own echo.
+//! 4. **Rate of change**: towards the target the speed may grow by at most a quarter, or fall to
+//!    half, per wave transit, so a change of speed sends no step into the specimen that the
+//!    checks would then read as imbalance (PFC-style local damping hardly damps that ringing
+//!    while the specimen is driven: the particles' velocities keep their sign). The transit is
+//!    H·√(ρ/E) with ρ the specimen's bulk density and E the secant modulus of the row (the
+//!    stiffness the specimen has, cracks and joints included).
+//! 5. **Past the peak** (below 0.95 of the peak so far) no check reads: the speed is held.
 //!
 //! Everything here is plain data, updated only at recorded rows from the row itself, so a test
 //! resumed from a checkpoint goes on at the same speeds, and the speed does not depend on the
