@@ -401,10 +401,7 @@ impl SolverThread {
         self.wake();
         if let Some(r) = results {
             if let Some(scene) = &self.scene {
-                for w in r.warnings(
-                    scene.loading.platen_balance_tolerance,
-                    scene.loading.energy_ratio_tolerance,
-                ) {
+                for w in r.warnings(&scene.loading) {
                     self.emit(Event::Warning(w));
                 }
             }

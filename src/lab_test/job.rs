@@ -248,10 +248,7 @@ fn execute(
     }
     let snapshot = test.snapshot();
     let results = analyse(&record);
-    let mut warnings = results.warnings(
-        scene.loading.platen_balance_tolerance,
-        scene.loading.energy_ratio_tolerance,
-    );
+    let mut warnings = results.warnings(&scene.loading);
     warnings.extend(test.specimen.unconverged());
     let dt = test.specimen.model.dt;
     let critical_dt = test.min_critical_dt.min(solver.min_critical_timestep());

@@ -26,6 +26,7 @@ use crate::dem::bonds::CrackKind;
 pub use crate::dem::stress::average_stress;
 use crate::lab_test::ae::{rate_per_window, AeWindow};
 use crate::lab_test::loading::{CurveRow, TestRecord};
+use crate::scene::{Loading, SpeedControl};
 use serde::{Deserialize, Serialize};
 
 /// The results of one test (UCS, Brazilian or biaxial: all load the specimen in compression
@@ -240,23 +241,44 @@ pub fn analyse(record: &TestRecord) -> CompressionResults {
 }
 
 impl CompressionResults {
-    /// Warnings a user must see: failed quasi-static checks.
-    pub fn warnings(&self, balance_tolerance: f64, energy_tolerance: f64) -> Vec<String> {
+    /// Warnings a user must see: failed quasi-static checks against `loading`'s tolerances, each
+    /// with the remedy its speed control offers.
+    pub fn warnings(&self, loading: &Loading) -> Vec<String> {
+        let (balance_tolerance, energy_tolerance) = (
+            loading.platen_balance_tolerance,
+            loading.energy_ratio_tolerance,
+        );
+        let remedy = remedy(&loading.control);
         let mut w = Vec::new();
         if self.platen_imbalance_max > balance_tolerance {
             w.push(format!(
-                "quasi-static check failed: top and bottom platen stresses differ by up to {:.1} % before the peak (tolerance {:.1} %); lower loading.platen_velocity_m_s",
+                "quasi-static check failed: top and bottom platen stresses differ by up to {:.1} % before the peak (tolerance {:.1} %); {remedy}",
                 100.0 * self.platen_imbalance_max,
                 100.0 * balance_tolerance
             ));
         }
         if self.energy_ratio_max > energy_tolerance {
             w.push(format!(
-                "quasi-static check failed: kinetic/strain energy reached {:.3} before the peak (tolerance {:.3}); lower loading.platen_velocity_m_s",
+                "quasi-static check failed: kinetic/strain energy reached {:.3} before the peak (tolerance {:.3}); {remedy}",
                 self.energy_ratio_max, energy_tolerance
             ));
         }
         w
+    }
+}
+
+/// What to change when a test is not quasi-static, for the speed control it ran under.
+fn remedy(control: &SpeedControl) -> &'static str {
+    match control {
+        SpeedControl::Fixed => {
+            "lower loading.platen_velocity_m_s, or let the speed adapt (loading.control: Adaptive((min_factor: 0.02)))"
+        }
+        SpeedControl::Adaptive(a) if a.min_factor >= 1.0 => {
+            "let the adaptive speed slow the platen below its set speed (loading.control: Adaptive((min_factor: 0.02))), or lower loading.platen_velocity_m_s"
+        }
+        SpeedControl::Adaptive(_) => {
+            "lower loading.platen_velocity_m_s or loading.control's margin"
+        }
     }
 }
 
@@ -340,5 +362,18 @@ mod tests {
         let nu = poisson_in_deviator_band(&curve, 0.1, 0.3).unwrap();
         assert!((nu - 0.2).abs() < 1e-9, "{nu}");
         assert!(poisson_in_deviator_band(&curve[..2], 0.1, 0.3).is_none());
+    }
+
+    #[test]
+    fn a_failed_check_names_the_remedy_its_speed_control_offers() {
+        use crate::scene::AdaptiveSpeed;
+        assert!(remedy(&SpeedControl::Fixed).contains("loading.platen_velocity_m_s"));
+        let default = SpeedControl::Adaptive(AdaptiveSpeed::default());
+        assert!(remedy(&default).contains("min_factor"));
+        let slowing = SpeedControl::Adaptive(AdaptiveSpeed {
+            min_factor: 0.02,
+            ..AdaptiveSpeed::default()
+        });
+        assert!(remedy(&slowing).contains("margin"));
     }
 }
