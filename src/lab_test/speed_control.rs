@@ -70,7 +70,7 @@ struct Adaptive {
     energy_tolerance: f64,
     /// The speed after the ramp, m/s.
     speed: f64,
-    /// The quasi-static reading per unit speed, s/m, held as an envelope over about one transit:
+    /// The quasi-static reading per unit speed, s/m, held as an envelope over `MEMORY_TRANSITS`:
     /// a reading that grows with the speed (q ∝ v) makes 1/sensitivity the speed at which the
     /// checks read `margin` of their tolerance.
     sensitivity: f64,
