@@ -98,6 +98,16 @@ fn reset_starts_over_and_parameters_change_mid_run() {
         }
         std::thread::sleep(Duration::from_millis(5));
     }
+    // The new speed drives the platen once the 2000-step ramp is over.
+    let late = wait_for(
+        &run,
+        &mut seen,
+        |e| matches!(e, Event::Row(r) if r.step > 2000),
+    );
+    let Event::Row(row) = late else {
+        unreachable!()
+    };
+    assert_eq!(row.platen_speed, 0.2);
     run.send(Request::Reset);
     wait_for(&run, &mut seen, |e| matches!(e, Event::Ready { .. }));
     let s = run

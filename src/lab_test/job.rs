@@ -11,6 +11,7 @@ use crate::lab_test::measurement::{analyse, CompressionResults};
 use crate::lab_test::packed::PackingStore;
 use crate::lab_test::snapshot::Snapshot;
 use crate::lab_test::specimen::{build_with, solver_for, GenesisStage, Specimen};
+use crate::lab_test::speed_control::fastest;
 use crate::scene::{Scene, TestKind};
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
@@ -59,7 +60,7 @@ pub enum JobError {
         hours: f64,
     },
     /// Refused before the first step: the platen would move too far per step for the contacts.
-    #[error("field `loading.platen_velocity_m_s` = {velocity:e}: the platen would move {per_step_over_r:.3} Rmin per time step ({dt:.3e} s); above {limit} Rmin a step overruns the contacts (the test is not quasi-static and the integration can blow up). Lower it below {max_velocity:.3e} m/s")]
+    #[error("field `loading.platen_velocity_m_s` = {velocity:e}: the platen would move {per_step_over_r:.3} Rmin per time step at its fastest ({dt:.3e} s); above {limit} Rmin a step overruns the contacts (the test is not quasi-static and the integration can blow up). Lower it below {max_velocity:.3e} m/s")]
     PlatenTooFast {
         velocity: f64,
         dt: f64,
@@ -279,23 +280,24 @@ fn execute(
 fn check_budget(scene: &Scene, test: &LabTest, genesis_s: f64) -> Result<(), JobError> {
     let model = &test.specimen.model;
     let dt = model.dt;
-    let velocity = test.speed.fastest();
-    let per_step_over_r = velocity * dt / scene.specimen.r_min_m;
+    let velocity = scene.loading.platen_velocity_m_s;
+    // An adaptive speed may run `max_factor` times the scene's: the check is at its fastest.
+    let fastest_factor = fastest(&scene.loading) / velocity;
+    let per_step_over_r = fastest_factor * velocity * dt / scene.specimen.r_min_m;
     if per_step_over_r > MAX_PLATEN_STEP_OVER_R_MIN {
         return Err(JobError::PlatenTooFast {
             velocity,
             dt,
             per_step_over_r,
             limit: MAX_PLATEN_STEP_OVER_R_MIN,
-            max_velocity: MAX_PLATEN_STEP_OVER_R_MIN * scene.specimen.r_min_m / dt,
+            max_velocity: MAX_PLATEN_STEP_OVER_R_MIN * scene.specimen.r_min_m / dt / fastest_factor,
         });
     }
     // The ramp averages half the speed; the stop rule usually ends a test well before the
     // strain limit, so this is the most, not the expected. An adaptive speed is counted at the
     // scene's speed: it runs faster while elastic and may run slower where the checks ask.
     let travel_m = scene.loading.max_axial_strain * test.specimen.height;
-    let speed = scene.loading.platen_velocity_m_s;
-    let predicted = travel_m / (speed * dt) + 0.5 * scene.loading.ramp_steps as f64;
+    let predicted = travel_m / (velocity * dt) + 0.5 * scene.loading.ramp_steps as f64;
     if predicted > scene.solver.max_steps as f64 {
         let genesis_rate =
             model.particles.len() as f64 * test.specimen.genesis_steps as f64 / genesis_s.max(1e-9);
@@ -304,7 +306,7 @@ fn check_budget(scene: &Scene, test: &LabTest, genesis_s: f64) -> Result<(), Job
             predicted,
             limit: scene.solver.max_steps,
             travel_m,
-            velocity: speed,
+            velocity,
             dt,
             hours,
         });

@@ -226,7 +226,7 @@ impl LabTest {
         let loading = &self.loading;
         let model = &mut self.specimen.model;
         let area = self.specimen.width * model.particles.thickness;
-        let v = self.speed.at(self.steps);
+        let v = self.speed.at(loading, self.steps);
         model.walls[self.top].vel = DVec2::new(0.0, -v);
         model.walls[self.bottom].vel = DVec2::ZERO;
         let mut stress_lateral = 0.0;
@@ -295,7 +295,7 @@ impl LabTest {
                 dt: model.dt,
                 steps_per_row: loading.record_every_steps,
             };
-            self.speed.observe(&reading, self.steps);
+            self.speed.observe(loading, &reading, self.steps);
             if self.peak > 0.0 && stress < loading.stop_fraction * self.peak {
                 self.stop = Some(StopReason::PostPeak);
             }

@@ -43,7 +43,7 @@
 //! thread count.
 
 use crate::dem::walls::ramped_speed;
-use crate::scene::{AdaptiveSpeed, Loading, SpeedControl};
+use crate::scene::{Loading, SpeedControl};
 use serde::{Deserialize, Serialize};
 
 /// How many times the speed may grow, or shrink, per elastic-wave transit of the specimen.
@@ -53,22 +53,12 @@ const MAX_SHRINK_PER_TRANSIT: f64 = 2.0;
 /// change of speed and what the platens read of it, so the rule does not chase its own echo.
 const MEMORY_TRANSITS: f64 = 3.0;
 
-/// The platen's speed and what the adaptive rule remembers between rows.
+/// What the adaptive rule remembers between rows, and the specimen's constants it reads. The
+/// law itself — speed, ramp, control, tolerances — is read from the test's `Loading` at every
+/// call, so a speed changed mid-run (the GUI's) takes effect as it always did.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct PlatenSpeed {
-    /// The scene's speed, m/s.
-    base: f64,
-    ramp_steps: u64,
-    /// `None`: fixed speed.
-    adaptive: Option<Adaptive>,
-}
-
-#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
-struct Adaptive {
-    rule: AdaptiveSpeed,
-    balance_tolerance: f64,
-    energy_tolerance: f64,
-    /// The speed after the ramp, m/s.
+    /// The adaptive speed after the ramp, m/s (a fixed speed does not use it).
     speed: f64,
     /// The quasi-static reading per unit speed, s/m, held as an envelope over `MEMORY_TRANSITS`:
     /// a reading that grows with the speed (q ∝ v) makes 1/sensitivity the speed at which the
@@ -114,102 +104,91 @@ pub struct Reading<'a> {
     pub steps_per_row: u64,
 }
 
+/// The fastest speed `loading` may drive the platen at, m/s (for the up-front per-step check).
+pub fn fastest(loading: &Loading) -> f64 {
+    match loading.control {
+        SpeedControl::Fixed => loading.platen_velocity_m_s,
+        SpeedControl::Adaptive(a) => loading.platen_velocity_m_s * a.max_factor,
+    }
+}
+
 impl PlatenSpeed {
-    /// The speed law of `loading` for a specimen of `height` m, `bulk_density` kg/m³ (mass over
-    /// the specimen's box) and `bonds` bonds at the start of the test.
+    /// The rule's state at the start of a test on a specimen of `height` m, `bulk_density` kg/m³
+    /// (mass over the specimen's box) and `bonds` bonds.
     pub fn new(loading: &Loading, height: f64, bulk_density: f64, bonds: usize) -> Self {
-        let adaptive = match loading.control {
-            SpeedControl::Fixed => None,
-            SpeedControl::Adaptive(rule) => Some(Adaptive {
-                rule,
-                balance_tolerance: loading.platen_balance_tolerance,
-                energy_tolerance: loading.energy_ratio_tolerance,
-                speed: loading.platen_velocity_m_s,
-                sensitivity: 0.0,
-                bonds,
-                bulk_density,
-                height,
-            }),
-        };
         Self {
-            base: loading.platen_velocity_m_s,
-            ramp_steps: loading.ramp_steps,
-            adaptive,
+            speed: loading.platen_velocity_m_s,
+            sensitivity: 0.0,
+            bonds,
+            bulk_density,
+            height,
         }
     }
 
-    /// The speed for test step `step` (counted from 0), m/s.
-    pub fn at(&self, step: u64) -> f64 {
-        let ramped = ramped_speed(self.base, step, self.ramp_steps);
-        match &self.adaptive {
-            None => ramped,
-            Some(a) if step < self.ramp_steps => ramped.min(a.speed),
-            Some(a) => a.speed,
-        }
-    }
-
-    /// The fastest speed this law may use, m/s (for the up-front per-step check).
-    pub fn fastest(&self) -> f64 {
-        match &self.adaptive {
-            None => self.base,
-            Some(a) => self.base * a.rule.max_factor,
+    /// The speed `loading` asks for at test step `step` (counted from 0), m/s.
+    pub fn at(&self, loading: &Loading, step: u64) -> f64 {
+        let ramped = ramped_speed(loading.platen_velocity_m_s, step, loading.ramp_steps);
+        match loading.control {
+            SpeedControl::Fixed => ramped,
+            SpeedControl::Adaptive(_) if step < loading.ramp_steps => ramped.min(self.speed),
+            SpeedControl::Adaptive(_) => self.speed,
         }
     }
 
     /// Updates the adaptive speed from the row recorded at test step `step`, taken at the row's
     /// `platen_speed` (nothing for a fixed speed).
-    pub fn observe(&mut self, reading: &Reading, step: u64) {
-        let base = self.base;
-        let ramping = step < self.ramp_steps;
-        let Some(a) = &mut self.adaptive else { return };
+    pub fn observe(&mut self, loading: &Loading, reading: &Reading, step: u64) {
+        let SpeedControl::Adaptive(rule) = loading.control else {
+            return;
+        };
+        let base = loading.platen_velocity_m_s;
+        let ramping = step < loading.ramp_steps;
         let row = reading.row;
         let mut q: f64 = 0.0;
         if row.stress > 0.0 {
-            q = q.max(row.imbalance / (a.rule.margin * a.balance_tolerance));
+            q = q.max(row.imbalance / (rule.margin * loading.platen_balance_tolerance));
         }
         if row.strain_energy > 0.0 {
             let ratio = row.kinetic_energy / row.strain_energy;
-            q = q.max((ratio / (a.rule.margin * a.energy_tolerance)).sqrt());
+            q = q.max((ratio / (rule.margin * loading.energy_ratio_tolerance)).sqrt());
         }
-        let rows_per_transit = a.transit_s(row) / (reading.dt * reading.steps_per_row as f64);
+        let rows_per_transit = self.transit_s(row) / (reading.dt * reading.steps_per_row as f64);
         let rows = rows_per_transit.max(1.0);
         if row.platen_speed > 0.0 {
-            a.sensitivity =
-                (q / row.platen_speed).max(a.sensitivity * (-1.0 / (MEMORY_TRANSITS * rows)).exp());
+            self.sensitivity = (q / row.platen_speed)
+                .max(self.sensitivity * (-1.0 / (MEMORY_TRANSITS * rows)).exp());
         }
         if row.stress < POST_PEAK_HOLD * reading.peak_stress {
             return;
         }
         // How far the rock has gone towards the cracking phase: 0 intact, 1 once
         // `cracking_fraction` of its bonds have broken.
-        let cracking = if a.rule.cracking_fraction > 0.0 && a.bonds > 0 {
-            reading.broken as f64 / (a.rule.cracking_fraction * a.bonds as f64)
+        let cracking = if rule.cracking_fraction > 0.0 && self.bonds > 0 {
+            reading.broken as f64 / (rule.cracking_fraction * self.bonds as f64)
         } else {
             f64::INFINITY
         };
         let ceiling = if ramping {
             base
         } else {
-            base * a.rule.max_factor.powf((1.0 - cracking).max(0.0))
+            base * rule.max_factor.powf((1.0 - cracking).max(0.0))
         };
-        let target = if a.sensitivity > 0.0 {
-            1.0 / a.sensitivity
+        let target = if self.sensitivity > 0.0 {
+            1.0 / self.sensitivity
         } else {
             ceiling
         };
         let floor = if cracking < 1.0 {
             base
         } else {
-            base * a.rule.min_factor
+            base * rule.min_factor
         };
         let target = target.min(ceiling).max(floor);
         let grow = MAX_GROWTH_PER_TRANSIT.powf(1.0 / rows);
         let shrink = MAX_SHRINK_PER_TRANSIT.powf(1.0 / rows);
-        a.speed = target.clamp(a.speed / shrink, a.speed * grow);
+        self.speed = target.clamp(self.speed / shrink, self.speed * grow);
     }
-}
 
-impl Adaptive {
     /// The time an elastic wave takes to cross the specimen's height, s, at the secant modulus
     /// the row reads (0 before the specimen carries load: the rule then reacts at once).
     fn transit_s(&self, row: &RowReading) -> f64 {
@@ -224,6 +203,28 @@ impl Adaptive {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::scene::AdaptiveSpeed;
+
+    /// A speed law and its state, as a test holds them.
+    struct Rig {
+        loading: Loading,
+        state: PlatenSpeed,
+    }
+
+    impl Rig {
+        fn new(loading: &Loading, height: f64, bulk_density: f64, bonds: usize) -> Rig {
+            Rig {
+                loading: loading.clone(),
+                state: PlatenSpeed::new(loading, height, bulk_density, bonds),
+            }
+        }
+        fn at(&self, step: u64) -> f64 {
+            self.state.at(&self.loading, step)
+        }
+        fn observe(&mut self, reading: &Reading, step: u64) {
+            self.state.observe(&self.loading, reading, step);
+        }
+    }
 
     fn row(stress: f64, top: f64, bottom: f64, ke: f64, se: f64) -> RowReading {
         RowReading {
@@ -260,19 +261,27 @@ mod tests {
     #[test]
     fn a_fixed_speed_is_the_ramp_then_the_scene_speed() {
         let loading = Loading::default();
-        let mut s = PlatenSpeed::new(&loading, 0.1, 2500.0, 1000);
+        let mut s = Rig::new(&loading, 0.1, 2500.0, 1000);
         assert_eq!(s.at(0), 0.0);
         assert_eq!(s.at(1000), 0.05);
         let quiet = row(1e7, 1e7, 1e7, 0.0, 1.0);
         s.observe(&reading(&quiet, 0), 5000);
         assert_eq!(s.at(5000), 0.1);
-        assert_eq!(s.fastest(), 0.1);
+        assert_eq!(fastest(&loading), 0.1);
+        assert_eq!(fastest(&adaptive()), 0.8);
+    }
+
+    #[test]
+    fn a_speed_changed_mid_test_takes_effect_at_once_when_fixed() {
+        let mut s = Rig::new(&Loading::default(), 0.1, 2500.0, 1000);
+        s.loading.platen_velocity_m_s = 0.3;
+        assert_eq!(s.at(5000), 0.3);
     }
 
     #[test]
     fn quiet_elastic_rows_speed_the_platen_up_to_its_ceiling_and_no_faster_than_a_quarter_more_per_transit(
     ) {
-        let mut s = PlatenSpeed::new(&adaptive(), 0.1, 2500.0, 1000);
+        let mut s = Rig::new(&adaptive(), 0.1, 2500.0, 1000);
         // E = 1e10 Pa, ρ = 2500: c = 2000 m/s, transit 5e-5 s = 500 steps = 10 rows.
         let quiet = row(1e7, 1e7, 1e7, 0.0, 1.0);
         s.observe(&reading(&quiet, 0), 200);
@@ -286,7 +295,7 @@ mod tests {
 
     #[test]
     fn cracking_caps_the_speed_at_the_scene_speed() {
-        let mut s = PlatenSpeed::new(&adaptive(), 0.1, 2500.0, 1000);
+        let mut s = Rig::new(&adaptive(), 0.1, 2500.0, 1000);
         let quiet = row(1e7, 1e7, 1e7, 0.0, 1.0);
         for k in 0..200 {
             s.observe(&reading(&quiet, 0), 200 + 50 * k);
@@ -314,7 +323,7 @@ mod tests {
         r
     }
 
-    fn settle(s: &mut PlatenSpeed, imbalance_per_speed: f64, energy_per_speed2: f64) -> f64 {
+    fn settle(s: &mut Rig, imbalance_per_speed: f64, energy_per_speed2: f64) -> f64 {
         let mut step = 200;
         for _ in 0..400 {
             let r = dynamic(s.at(step), imbalance_per_speed, energy_per_speed2);
@@ -329,19 +338,19 @@ mod tests {
 
     #[test]
     fn an_imbalance_over_the_margin_slows_the_platen_to_where_the_check_reads_the_margin() {
-        let mut s = PlatenSpeed::new(&adaptive(), 0.1, 2500.0, FEW);
+        let mut s = Rig::new(&adaptive(), 0.1, 2500.0, FEW);
         // 10 % imbalance at 0.1 m/s against an aim of 2.5 % (half of 5 %): 0.025 m/s.
         let v = settle(&mut s, 1.0, 0.0);
         assert!((v - 0.025).abs() < 1e-9, "{v}");
         // Where no speed is quiet enough, the floor.
-        let mut s = PlatenSpeed::new(&adaptive(), 0.1, 2500.0, FEW);
+        let mut s = Rig::new(&adaptive(), 0.1, 2500.0, FEW);
         let v = settle(&mut s, 1e4, 0.0);
         assert!((v - 0.1 * 0.02).abs() < 1e-12, "{v}");
     }
 
     #[test]
     fn kinetic_energy_counts_by_its_square_root() {
-        let mut s = PlatenSpeed::new(&adaptive(), 0.1, 2500.0, FEW);
+        let mut s = Rig::new(&adaptive(), 0.1, 2500.0, FEW);
         // KE/SE = 0.02 at 0.1 m/s against an aim of 0.005: the speed that reads 0.005 is 0.05.
         let v = settle(&mut s, 0.0, 2.0);
         assert!((v - 0.05).abs() < 1e-9, "{v}");
@@ -349,7 +358,7 @@ mod tests {
 
     #[test]
     fn the_speed_falls_by_at_most_half_per_transit() {
-        let mut s = PlatenSpeed::new(&adaptive(), 0.1, 2500.0, FEW);
+        let mut s = Rig::new(&adaptive(), 0.1, 2500.0, FEW);
         // Transit 10 rows; a reading asking for a hundredth of the speed.
         let r = dynamic(0.1, 4.0, 0.0);
         s.observe(&reading(&r, 1), 200);
@@ -361,7 +370,7 @@ mod tests {
     fn before_the_cracking_phase_the_platen_is_never_slower_than_the_scene_speed() {
         // Before the rock cracks the platens read the start-up ringing at stresses below a
         // fifth of any peak: a 40 % imbalance then does not slow the platen below its speed.
-        let mut s = PlatenSpeed::new(&adaptive(), 0.1, 2500.0, FEW);
+        let mut s = Rig::new(&adaptive(), 0.1, 2500.0, FEW);
         let r = dynamic(0.1, 4.0, 0.0);
         for k in 0..50 {
             s.observe(&reading(&r, 0), 200 + 50 * k);
@@ -377,7 +386,7 @@ mod tests {
             control: SpeedControl::Adaptive(AdaptiveSpeed::default()),
             ..Loading::default()
         };
-        let mut s = PlatenSpeed::new(&loading, 0.1, 2500.0, FEW);
+        let mut s = Rig::new(&loading, 0.1, 2500.0, FEW);
         let v = settle(&mut s, 1e4, 0.0);
         assert_eq!(v, 0.1);
     }
@@ -386,7 +395,7 @@ mod tests {
     fn the_ceiling_falls_with_the_share_of_the_cracking_threshold_broken() {
         // 5e-4 of 10,000 bonds: the cracking phase at 5 broken; at 2 the ceiling is 8^0.6 × 0.1.
         let quiet = row(1e7, 1e7, 1e7, 0.0, 1.0);
-        let mut s = PlatenSpeed::new(&adaptive(), 0.1, 2500.0, 10_000);
+        let mut s = Rig::new(&adaptive(), 0.1, 2500.0, 10_000);
         for k in 0..400 {
             s.observe(&reading(&quiet, 2), 200 + 50 * k);
         }
@@ -396,7 +405,7 @@ mod tests {
 
     #[test]
     fn past_the_peak_the_speed_is_held() {
-        let mut s = PlatenSpeed::new(&adaptive(), 0.1, 2500.0, FEW);
+        let mut s = Rig::new(&adaptive(), 0.1, 2500.0, FEW);
         let r = dynamic(0.1, 4.0, 0.0);
         let mut past = reading(&r, 1);
         past.peak_stress = 2.0 * r.stress;
@@ -412,7 +421,7 @@ mod tests {
             ramp_steps: 10_000,
             ..adaptive()
         };
-        let mut s = PlatenSpeed::new(&loading, 0.1, 2500.0, FEW);
+        let mut s = Rig::new(&loading, 0.1, 2500.0, FEW);
         assert_eq!(s.at(5000), 0.05);
         for k in 0..20 {
             let r = dynamic(s.at(50 * k), 4.0, 0.0);
