@@ -116,7 +116,12 @@ fn main() {
             std::process::exit(1);
         }
     }
-    let result = dispatch(&cli);
+    // Every command but the GUI (whose window needs the main thread) runs on the pool, as the
+    // solver wants its step loops to (`on_pool`); none of them waits on a thread that needs it.
+    let result = match cli.command {
+        Command::Gui(_) => dispatch(&cli),
+        _ => rockdem::dem::solver::on_pool(|| dispatch(&cli)),
+    };
     if let Err(e) = result {
         let code = match e.downcast_ref::<InputError>() {
             Some(InputError::Job(JobError::Interrupted { .. })) => 130,

@@ -10,7 +10,7 @@
 //! after each event and snapshot. Unless a parameter is changed mid-run, a live run is the
 //! batch job's test step for step (tested): the GUI watches the same numbers the CLI writes.
 
-use crate::dem::solver::Solver;
+use crate::dem::solver::{on_pool, Solver};
 use crate::lab_test::ae::Crack;
 use crate::lab_test::job::new_test;
 use crate::lab_test::loading::{CurveRow, LabTest};
@@ -353,27 +353,32 @@ impl SolverThread {
             Speed::Max => u64::MAX,
             Speed::StepsPerFrame(n) => n.max(1),
         };
-        let mut steps = 0u64;
-        let mut rows = Vec::new();
-        while test.stop.is_none() && steps < budget {
-            if let Some(row) = test.step(solver) {
-                rows.push(row);
-            }
-            steps += 1;
-            if self.stepping > 0 {
-                self.stepping -= 1;
-                if self.stepping == 0 && !self.playing {
+        let (stepping, playing, speed) = (&mut self.stepping, self.playing, self.speed);
+        // The stretch runs on a pool thread (`on_pool`): it waits for nothing.
+        let (steps, rows) = on_pool(|| {
+            let mut steps = 0u64;
+            let mut rows = Vec::new();
+            while test.stop.is_none() && steps < budget {
+                if let Some(row) = test.step(solver) {
+                    rows.push(row);
+                }
+                steps += 1;
+                if *stepping > 0 {
+                    *stepping -= 1;
+                    if *stepping == 0 && !playing {
+                        break;
+                    }
+                }
+                // Flat out: check the clock every 64 steps only.
+                if speed == Speed::Max
+                    && steps.is_multiple_of(64)
+                    && t0.elapsed() >= PUBLISH_INTERVAL
+                {
                     break;
                 }
             }
-            // Flat out: check the clock every 64 steps only.
-            if self.speed == Speed::Max
-                && steps.is_multiple_of(64)
-                && t0.elapsed() >= PUBLISH_INTERVAL
-            {
-                break;
-            }
-        }
+            (steps, rows)
+        });
         let elapsed = t0.elapsed();
         let new_cracks = test.cracks[self.cracks_sent..].to_vec();
         self.cracks_sent = test.cracks.len();

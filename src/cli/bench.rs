@@ -16,6 +16,11 @@ pub struct BenchCommand {
     /// Timed steps (after genesis and a short start-up of loading).
     #[arg(long, default_value_t = 3000)]
     pub steps: u64,
+    /// Time this many blocks of --steps steps one after the other and report each block's
+    /// speed with their median and best (on a shared or noisy machine the median is the figure
+    /// to compare; the pass shares are of all blocks together).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
+    pub repeat: u64,
     /// Add layered bonded smooth joints at this spacing (m) to time joint contacts too,
     /// e.g. 0.0005 makes a third of the contacts joint contacts.
     #[arg(long)]
@@ -53,6 +58,7 @@ impl BenchCommand {
             cmd_bench(
                 self.particles,
                 self.steps,
+                self.repeat,
                 self.joint_spacing,
                 self.flat_joint,
             )
@@ -273,7 +279,8 @@ fn bench_scene(particles: usize, joint_spacing: Option<f64>, flat_joint: bool) -
 
 fn cmd_bench(
     particles: usize,
-    steps: u64,
+    block_steps: u64,
+    repeat: u64,
     joint_spacing: Option<f64>,
     flat_joint: bool,
 ) -> Result<()> {
@@ -299,11 +306,16 @@ fn cmd_bench(
     let bonds0 = model.bond_count();
     let rebuilds0 = solver.rebuilds();
     let times0 = solver.pass_times();
-    let t0 = Instant::now();
-    for _ in 0..steps {
-        solver.step(model);
+    let mut blocks = Vec::new();
+    for _ in 0..repeat {
+        let t0 = Instant::now();
+        for _ in 0..block_steps {
+            solver.step(model);
+        }
+        blocks.push(t0.elapsed().as_secs_f64());
     }
-    let s = t0.elapsed().as_secs_f64();
+    let s: f64 = blocks.iter().sum();
+    let steps = block_steps * repeat;
     let t = solver.pass_times();
     let n = model.particles.len();
     let (plain, joints) = (model.contacts.len(), model.joint_contacts.len());
@@ -343,5 +355,17 @@ fn cmd_bench(
         per(flat_s, flat),
         per(flat_s, flat_active),
     );
+    if repeat > 1 {
+        let rate = |secs: f64| n as f64 * block_steps as f64 / secs;
+        let each: Vec<String> = blocks.iter().map(|&b| format!("{:.3e}", rate(b))).collect();
+        let mut sorted = blocks.clone();
+        sorted.sort_by(f64::total_cmp);
+        println!(
+            "  {repeat} blocks of {block_steps} steps, particle-steps/s: median {:.3e}, best {:.3e} (each: {})",
+            rate(sorted[sorted.len() / 2]),
+            rate(sorted[0]),
+            each.join(", ")
+        );
+    }
     Ok(())
 }

@@ -13,6 +13,11 @@
 //! reductions use chunks of fixed size combined in chunk order, so the results are bit-identical
 //! on any number of threads.
 //!
+//! A loop of many steps should run on a thread of the pool (`on_pool`): a step is two parallel
+//! passes of a fraction of a millisecond, and a caller outside the pool hands each pass to a
+//! worker and sleeps until it is done — on a virtual machine that wake-up costs as much as a
+//! pass of a small specimen.
+//!
 //! Neighbours come from a cell grid (cell size 2·Rmax + skin) into a Verlet list of pairs within
 //! Ri + Rj + skin, rebuilt when some particle has moved more than half the skin since the last
 //! build. Contact history carries over by a merge of the sorted old and new lists; bonded pairs
@@ -102,14 +107,19 @@ pub struct Solver {
     skin: f64,
     time_step: TimeStep,
     ref_pos: Vec<DVec2>,
+    /// Per particle, a bit for each wall slot the particle was within its radius + skin of at
+    /// the last rebuild: only those walls can touch it before the next one.
+    near_walls: Vec<u8>,
+    /// Each wall's normal and point at the last rebuild.
+    wall_ref: Vec<(DVec2, DVec2)>,
     adjacency_start: Vec<u32>,
     adjacency: Vec<u32>,
     forces: Vec<ContactForce>,
-    cracked: Vec<Option<Rupture>>,
+    cracked: Vec<(u32, Rupture)>,
     joint_forces: Vec<ContactForce>,
-    joint_cracked: Vec<Option<Rupture>>,
+    joint_cracked: Vec<(u32, Rupture)>,
     flat_forces: Vec<ContactForce>,
-    flat_cracked: Vec<Option<ElementBreaks>>,
+    flat_cracked: Vec<(u32, ElementBreaks)>,
     breaks: Vec<BondBreak>,
     wall_loads: [WallLoad; MAX_WALLS],
     stale: bool,
@@ -142,6 +152,8 @@ impl Solver {
             skin,
             time_step,
             ref_pos: Vec::new(),
+            near_walls: Vec::new(),
+            wall_ref: Vec::new(),
             adjacency_start: Vec::new(),
             adjacency: Vec::new(),
             forces: Vec::new(),
@@ -255,9 +267,24 @@ impl Solver {
     /// Rebuilds the neighbour list (keeping contact history) and the time step if needed, without
     /// stepping.
     pub fn prepare(&mut self, model: &mut Model) {
-        if self.stale || self.ref_pos.len() != model.particles.len() {
+        if self.stale || self.ref_pos.len() != model.particles.len() || self.walls_moved(model) {
             self.rebuild(model);
         }
+    }
+
+    /// Whether the walls changed, or one moved more than half the skin along its normal, since
+    /// the last rebuild (a particle and a wall each within half the skin of where they were
+    /// cannot have closed a gap of one skin).
+    fn walls_moved(&self, model: &Model) -> bool {
+        let half_skin = 0.5 * self.skin;
+        model.walls.len() != self.wall_ref.len()
+            || model
+                .walls
+                .iter()
+                .zip(&self.wall_ref)
+                .any(|(w, &(normal, point))| {
+                    w.normal != normal || (w.point - point).dot(normal).abs() > half_skin
+                })
     }
 
     /// Advances the model by one time step.
@@ -300,7 +327,7 @@ impl Solver {
         let law = model.law;
         let bodies = &model.particles.body;
         let radius = &model.particles.radius;
-        let broken = law_pass(
+        law_pass(
             &mut model.contacts,
             &mut self.forces,
             &mut self.cracked,
@@ -310,8 +337,9 @@ impl Solver {
             },
         );
         let joints_start = Instant::now();
-        let joint_broken = match &model.joint_law {
-            Some(jlaw) => law_pass(
+        self.joint_cracked.clear();
+        if let Some(jlaw) = &model.joint_law {
+            law_pass(
                 &mut model.joint_contacts,
                 &mut self.joint_forces,
                 &mut self.joint_cracked,
@@ -319,13 +347,13 @@ impl Solver {
                     let (i, j) = (c.i as usize, c.j as usize);
                     smooth_joint(jlaw, &bodies[i], radius[i], &bodies[j], radius[j], c, dt)
                 },
-            ),
-            None => 0,
-        };
+            );
+        }
         self.timing.joints += joints_start.elapsed().as_secs_f64();
         let flat_start = Instant::now();
-        let flat_broken = match &model.flat_law {
-            Some(flaw) => law_pass(
+        self.flat_cracked.clear();
+        if let Some(flaw) = &model.flat_law {
+            law_pass(
                 &mut model.flat_joints,
                 &mut self.flat_forces,
                 &mut self.flat_cracked,
@@ -334,9 +362,8 @@ impl Solver {
                     let (bi, bj) = (&bodies[i], &bodies[j]);
                     flat_joint(flaw, bi, radius[i], bj, radius[j], c, dt)
                 },
-            ),
-            None => 0,
-        };
+            );
+        }
         self.timing.flat += flat_start.elapsed().as_secs_f64();
         self.breaks.clear();
         let record = |breaks: &mut Vec<BondBreak>,
@@ -359,33 +386,22 @@ impl Solver {
                 energy: rupture.energy,
             });
         };
-        if broken > 0 {
-            for (k, crack) in self.cracked.iter().enumerate() {
-                if let Some(rupture) = crack {
-                    let c = &model.contacts[k];
-                    record(&mut self.breaks, c.i, c.j, *rupture, None);
-                }
-            }
+        for &(k, rupture) in &self.cracked {
+            let c = &model.contacts[k as usize];
+            record(&mut self.breaks, c.i, c.j, rupture, None);
         }
-        if joint_broken > 0 {
-            for (k, crack) in self.joint_cracked.iter().enumerate() {
-                if let Some(rupture) = crack {
-                    let c = &model.joint_contacts[k];
-                    record(&mut self.breaks, c.i, c.j, *rupture, Some(c.normal));
-                }
-            }
+        for &(k, rupture) in &self.joint_cracked {
+            let c = &model.joint_contacts[k as usize];
+            record(&mut self.breaks, c.i, c.j, rupture, Some(c.normal));
         }
         // Each broken element is a crack of its own, at the element on the interface.
-        if flat_broken > 0 {
-            for (k, broke) in self.flat_cracked.iter().enumerate() {
-                let Some(elements) = broke else { continue };
-                let c = &model.flat_joints[k];
-                for (e, rupture) in elements.iter().enumerate() {
-                    if let Some(rupture) = rupture {
-                        record(&mut self.breaks, c.i, c.j, *rupture, None);
-                        let b = self.breaks.last_mut().expect("just recorded");
-                        b.point += perp(b.normal) * c.position(e);
-                    }
+        for (k, elements) in &self.flat_cracked {
+            let c = &model.flat_joints[*k as usize];
+            for (e, rupture) in elements.iter().enumerate() {
+                if let Some(rupture) = rupture {
+                    record(&mut self.breaks, c.i, c.j, *rupture, None);
+                    let b = self.breaks.last_mut().expect("just recorded");
+                    b.point += perp(b.normal) * c.position(e);
                 }
             }
         }
@@ -403,6 +419,7 @@ impl Solver {
         let start = &self.adjacency_start;
         let adjacency = &self.adjacency;
         let ref_pos = &self.ref_pos;
+        let near_walls = &self.near_walls;
         let sums: Vec<ParticleChunkSum> = p
             .body
             .par_chunks_mut(PARTICLE_CHUNK)
@@ -433,7 +450,11 @@ impl Solver {
                             m += cf.moment_j;
                         }
                     }
-                    for (slot, wall) in walls.iter().enumerate() {
+                    let mut near = near_walls[idx];
+                    while near != 0 {
+                        let slot = near.trailing_zeros() as usize;
+                        near &= near - 1;
+                        let wall = &walls[slot];
                         let (fw, mw) = wall_contact(wall, b, radius[idx], &mut hist[slot], dt);
                         if fw != DVec2::ZERO || hist[slot] != 0.0 {
                             let load = &mut sum.walls[slot];
@@ -487,20 +508,34 @@ impl Solver {
         self.forces.clear();
         self.forces.resize(m, ContactForce::default());
         self.cracked.clear();
-        self.cracked.resize(m, None);
         let mj = model.joint_contacts.len();
         self.joint_forces.clear();
         self.joint_forces.resize(mj, ContactForce::default());
         self.joint_cracked.clear();
-        self.joint_cracked.resize(mj, None);
         let mf = model.flat_joints.len();
         self.flat_forces.clear();
         self.flat_forces.resize(mf, ContactForce::default());
         self.flat_cracked.clear();
-        self.flat_cracked.resize(mf, None);
         self.ref_pos.clear();
         self.ref_pos
             .extend(model.particles.body.iter().map(|b| b.pos));
+        let (walls, reach) = (&model.walls, self.skin);
+        self.near_walls.clear();
+        self.near_walls.extend(
+            model
+                .particles
+                .body
+                .iter()
+                .zip(&model.particles.radius)
+                .map(|(b, &r)| {
+                    walls.iter().enumerate().fold(0u8, |mask, (slot, w)| {
+                        mask | (u8::from(w.distance(b.pos) < r + reach) << slot)
+                    })
+                }),
+        );
+        self.wall_ref.clear();
+        self.wall_ref
+            .extend(walls.iter().map(|w| (w.normal, w.point)));
         self.critical_dt = critical_timestep(model);
         self.min_critical_dt = self.min_critical_dt.min(self.critical_dt);
         // The step is chosen only when asked (a new phase, changed radii) or for a model that has
@@ -561,29 +596,44 @@ impl Solver {
     }
 }
 
+/// Runs `work` on a thread of the current rayon pool (at once if this is one), so that the
+/// parallel passes of the steps inside it start without waking the caller: see the module doc.
+/// `work` must not wait for anything that itself needs the pool.
+pub fn on_pool<R: Send>(work: impl FnOnce() -> R + Send) -> R {
+    if rayon::current_thread_index().is_some() {
+        work()
+    } else {
+        rayon::scope(|_| work())
+    }
+}
+
 /// Runs one contact law over a contact list in parallel chunks, each contact writing only its
-/// own force and crack slots; returns how many bonds broke.
+/// own force slot; `cracked` becomes the list of (contact index, how it broke) in contact order.
 fn law_pass<C: Send, K: Send>(
     contacts: &mut [C],
     forces: &mut [ContactForce],
-    cracked: &mut [Option<K>],
+    cracked: &mut Vec<(u32, K)>,
     law: impl Fn(&mut C) -> (ContactForce, Option<K>) + Sync,
-) -> usize {
-    contacts
+) {
+    let per_chunk: Vec<Vec<(u32, K)>> = contacts
         .par_chunks_mut(CONTACT_CHUNK)
         .zip(forces.par_chunks_mut(CONTACT_CHUNK))
-        .zip(cracked.par_chunks_mut(CONTACT_CHUNK))
-        .map(|((contacts, forces), cracked)| {
-            let mut broken = 0;
-            for ((c, f), k) in contacts.iter_mut().zip(forces).zip(cracked) {
+        .enumerate()
+        .map(|(chunk, (contacts, forces))| {
+            let first = chunk * CONTACT_CHUNK;
+            let mut broke = Vec::new();
+            for (local, (c, f)) in contacts.iter_mut().zip(forces).enumerate() {
                 let (force, crack) = law(c);
                 *f = force;
-                broken += crack.is_some() as usize;
-                *k = crack;
+                if let Some(crack) = crack {
+                    broke.push(((first + local) as u32, crack));
+                }
             }
-            broken
+            broke
         })
-        .sum()
+        .collect();
+    cracked.clear();
+    cracked.extend(per_chunk.into_iter().flatten());
 }
 
 #[inline]
