@@ -435,6 +435,8 @@ impl Solver {
                     let idx = first + local;
                     let mut f = DVec2::ZERO;
                     let mut m = 0.0;
+                    // Which side of a contact the particle is on is data, not a branch: a
+                    // branch on it is mispredicted about once a contact.
                     for &e in &adjacency[start[idx] as usize..start[idx + 1] as usize] {
                         let k = (e >> 3) as usize;
                         let cf = match (e >> 1) & 3 {
@@ -442,13 +444,9 @@ impl Solver {
                             1 => &joint_forces[k],
                             _ => &flat_forces[k],
                         };
-                        if e & 1 == 0 {
-                            f -= cf.on_j;
-                            m += cf.moment_i;
-                        } else {
-                            f += cf.on_j;
-                            m += cf.moment_j;
-                        }
+                        let side = (e & 1) as usize;
+                        f += cf.on_j * SIDE_SIGN[side];
+                        m += [cf.moment_i, cf.moment_j][side];
                     }
                     let mut near = near_walls[idx];
                     while near != 0 {
@@ -636,15 +634,15 @@ fn law_pass<C: Send, K: Send>(
     cracked.extend(per_chunk.into_iter().flatten());
 }
 
+/// The force on j acts on i reversed: side 0 (i) takes −1 of it, side 1 (j) +1. (−1·x is −x
+/// exactly, so the sum is the one a subtraction gives.)
+const SIDE_SIGN: [f64; 2] = [-1.0, 1.0];
+
+/// The sign of `v`, 0 at 0, without a branch (velocity signs are random: a branch on them is
+/// mispredicted half the time).
 #[inline]
 fn signum0(v: f64) -> f64 {
-    if v > 0.0 {
-        1.0
-    } else if v < 0.0 {
-        -1.0
-    } else {
-        0.0
-    }
+    f64::from(u8::from(v > 0.0)) - f64::from(u8::from(v < 0.0))
 }
 
 /// The critical time step of the current contact network, s.
