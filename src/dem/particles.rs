@@ -10,6 +10,8 @@ use serde::{Deserialize, Serialize};
 
 /// The kinematic state of one disk.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+// One cache line a body: a 48-byte body would straddle two lines in every other particle.
+#[repr(align(64))]
 pub struct Body {
     /// Centre, m.
     pub pos: DVec2,
