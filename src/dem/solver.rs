@@ -730,6 +730,53 @@ mod tests {
         }
     }
 
+    /// Walls are stepped only against the particles near them at the last rebuild, so a wall
+    /// that comes from far away must bring a rebuild with it: a platen driven at a resting disk
+    /// from 20 skins away touches it in the step its face passes the disk's radius, and pushes
+    /// with kn·overlap from then on, exactly as a wall tested against every particle.
+    #[test]
+    fn a_wall_from_far_away_meets_the_particle_it_reaches() {
+        use crate::dem::walls::{Wall, WallRole};
+        let law = crate::dem::contacts::LinearLaw {
+            kn: 1.0e6,
+            ks: 1.0e6,
+            friction: 0.5,
+            rolling: 0.0,
+        };
+        let mut p = crate::dem::particles::Particles::new(1.0, 1000.0);
+        p.push(DVec2::ZERO, 1.0);
+        let mut model = Model::new(p, law, 0.0);
+        let (skin, dt, speed) = (0.01, 1e-4, 10.0);
+        let start = -1.0 - 20.0 * skin;
+        let mut wall = Wall::new(WallRole::BottomPlaten, DVec2::new(0.0, start), law);
+        wall.vel = DVec2::new(0.0, speed);
+        model.walls.push(wall);
+        model.wall_shear = vec![[0.0; MAX_WALLS]; 1];
+        model.dt = dt;
+        let mut solver = Solver::new(skin, TimeStep::Fixed(dt));
+        let mut touched = false;
+        for step in 0..400 {
+            // The wall's face before this step's move, against the disk where it is.
+            let face = model.walls[0].point.y;
+            let overlap = 1.0 - (model.particles.body[0].pos.y - face);
+            solver.step(&mut model);
+            let load = solver.wall_load(0);
+            if overlap > 0.0 {
+                touched = true;
+                assert_eq!(load.contacts, 1, "step {step}");
+                let expected = law.kn * overlap;
+                assert!(
+                    (-load.force.y - expected).abs() <= 1e-9 * expected,
+                    "step {step}: {} against {expected}",
+                    -load.force.y
+                );
+            } else {
+                assert_eq!(load.contacts, 0, "step {step}");
+            }
+        }
+        assert!(touched && solver.rebuilds() > 1);
+    }
+
     #[test]
     fn merge_keeps_history_of_surviving_pairs_and_bonded_ones() {
         let mut p = crate::dem::particles::Particles::new(1.0, 1.0);
