@@ -5,7 +5,8 @@ use rockdem::dem::bonds::{ContactBond, CrackKind};
 use rockdem::dem::contacts::LinearLaw;
 use rockdem::dem::model::Model;
 use rockdem::dem::particles::Particles;
-use rockdem::dem::solver::{Solver, TimeStep};
+use rockdem::dem::solver::Solver;
+use rockdem::dem::timestep::TimeStep;
 use rockdem::dem::walls::{Wall, WallRole};
 
 const KN: f64 = 1.0e8;

@@ -7,7 +7,8 @@ use rockdem::dem::contacts::LinearLaw;
 use rockdem::dem::flat_joint::{FlatJointInstall, FlatJointLaw, Interface};
 use rockdem::dem::model::Model;
 use rockdem::dem::particles::Particles;
-use rockdem::dem::solver::{Solver, TimeStep};
+use rockdem::dem::solver::Solver;
+use rockdem::dem::timestep::TimeStep;
 use rockdem::lab_test::specimen::build;
 use rockdem::scene::{FlatJointSpec, Scene};
 

@@ -13,7 +13,8 @@ use rockdem::dem::bonds::ContactBond;
 use rockdem::dem::contacts::LinearLaw;
 use rockdem::dem::model::Model;
 use rockdem::dem::particles::Particles;
-use rockdem::dem::solver::{Solver, TimeStep};
+use rockdem::dem::solver::Solver;
+use rockdem::dem::timestep::TimeStep;
 use rockdem::dem::walls::{Wall, WallRole};
 use rockdem::lab_test::measurement::average_stress;
 

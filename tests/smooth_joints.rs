@@ -6,7 +6,8 @@ use rockdem::dem::contacts::LinearLaw;
 use rockdem::dem::joints::{Joint, JointLaw, JointReading};
 use rockdem::dem::model::Model;
 use rockdem::dem::particles::Particles;
-use rockdem::dem::solver::{Solver, TimeStep};
+use rockdem::dem::solver::Solver;
+use rockdem::dem::timestep::TimeStep;
 
 const R: f64 = 0.01;
 const KN_AREA: f64 = 1.0e11; // Pa/m

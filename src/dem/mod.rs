@@ -11,4 +11,5 @@ pub mod particles;
 pub mod servo;
 pub mod solver;
 pub mod stress;
+pub mod timestep;
 pub mod walls;

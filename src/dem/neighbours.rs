@@ -170,3 +170,55 @@ pub(crate) fn merge_history(
     flat.extend(old_flat[f..].iter().filter(|c| c.bonded() > 0));
     (plain, joint, flat)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dem::bonds::ContactBond;
+
+    /// A particle flung to 1e200 m (or to infinity) does not make the cell grid overflow: the
+    /// cells grow, and the touching pair is still found.
+    #[test]
+    fn a_particle_flung_far_away_does_not_overflow_the_grid() {
+        use crate::dem::particles::Body;
+        let at = |x: f64, y: f64| Body {
+            pos: DVec2::new(x, y),
+            ..Default::default()
+        };
+        for far in [1e200, f64::INFINITY] {
+            let bodies = [at(0.0, 0.0), at(1.9, 0.0), at(far, far)];
+            let pairs = find_pairs(&bodies, &[1.0, 1.0, 1.0], 0.1);
+            assert_eq!(pairs, vec![(0, 1)], "far = {far}");
+        }
+    }
+
+    #[test]
+    fn merge_keeps_history_of_surviving_pairs_and_bonded_ones() {
+        let mut p = crate::dem::particles::Particles::new(1.0, 1.0);
+        for k in 0..6 {
+            p.push(DVec2::new(k as f64, 0.0), 0.4);
+        }
+        let law = crate::dem::contacts::LinearLaw {
+            kn: 1.0,
+            ks: 1.0,
+            friction: 0.5,
+            rolling: 0.0,
+        };
+        let mut model = Model::new(p, law, 0.0);
+        let mut a = Contact::new(0, 1);
+        a.shear_force = 3.0;
+        let mut b = Contact::new(0, 5);
+        b.bond = Some(ContactBond {
+            normal_strength_n: 1.0,
+            shear_strength_n: 1.0,
+        });
+        let c = Contact::new(2, 3);
+        model.contacts = vec![a, b, c];
+        let (merged, joints, _) = merge_history(&model, &[(0, 1), (1, 2)]);
+        assert!(joints.is_empty());
+        assert_eq!(merged.len(), 3);
+        assert_eq!(merged[0].shear_force, 3.0);
+        assert_eq!((merged[1].i, merged[1].j), (0, 5));
+        assert_eq!((merged[2].i, merged[2].j), (1, 2));
+    }
+}

@@ -23,12 +23,9 @@
 //! build. Contact history carries over by a merge of the sorted old and new lists; bonded pairs
 //! stay in the list whatever their distance.
 //!
-//! The time step is safety × min over particles of √(m/k_tran) and √(I/k_rot), with k_tran the sum
-//! of the larger of kn, ks over the particle's contacts (at least one contact's worth, so a
-//! particle that is free now is safe when it lands) and k_rot the sum of ks·arm². It is chosen
-//! when a phase starts (`invalidate`) and then held, so that the run is a function of the model
-//! alone; the critical step is re-evaluated at every rebuild and the smallest is reported, so a
-//! test can say whether its step stayed below critical.
+//! The time step (`timestep`) is chosen when a phase starts (`invalidate`) and then held, so that
+//! the run is a function of the model alone; the critical step is re-evaluated at every rebuild
+//! and the smallest is reported, so a test can say whether its step stayed below critical.
 
 use crate::dem::bonds::{CrackKind, Rupture};
 use crate::dem::contacts::{linear_contact_bond, ContactForce, Geometry};
@@ -38,6 +35,7 @@ use crate::dem::model::{Model, MAX_WALLS};
 pub use crate::dem::neighbours::find_pairs;
 use crate::dem::neighbours::merge_history;
 use crate::dem::particles::perp;
+use crate::dem::timestep::{critical_timestep, TimeStep};
 use crate::dem::walls::wall_contact;
 use glam::DVec2;
 use rayon::prelude::*;
@@ -91,15 +89,6 @@ impl WallLoad {
     pub fn stress(&self, normal: DVec2, area: f64) -> f64 {
         -self.force.dot(normal) / area
     }
-}
-
-/// Time-step rule.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum TimeStep {
-    /// safety × critical step, re-evaluated at each neighbour rebuild.
-    Auto { safety: f64 },
-    /// A fixed step, s.
-    Fixed(f64),
 }
 
 /// Scratch for stepping a `Model`: everything here can be rebuilt from the model.
@@ -594,15 +583,11 @@ impl Solver {
     }
 }
 
-/// Runs `work` on a thread of the current rayon pool (at once if this is one), so that the
-/// parallel passes of the steps inside it start without waking the caller: see the module doc.
-/// `work` must not wait for anything that itself needs the pool.
+/// Runs `work` on a thread of the current rayon pool (`rayon::scope` runs it in place when the
+/// caller is one), so that the parallel passes of the steps inside it start without waking the
+/// caller: see the module doc. `work` must not wait for anything that itself needs the pool.
 pub fn on_pool<R: Send>(work: impl FnOnce() -> R + Send) -> R {
-    if rayon::current_thread_index().is_some() {
-        work()
-    } else {
-        rayon::scope(|_| work())
-    }
+    rayon::scope(|_| work())
 }
 
 /// Runs one contact law over a contact list in parallel chunks, each contact writing only its
@@ -645,90 +630,9 @@ fn signum0(v: f64) -> f64 {
     f64::from(u8::from(v > 0.0)) - f64::from(u8::from(v < 0.0))
 }
 
-/// The critical time step of the current contact network, s.
-pub fn critical_timestep(model: &Model) -> f64 {
-    let p = &model.particles;
-    let n = p.len();
-    let law = model.law;
-    let k_one = law.kn.max(law.ks);
-    let mut k_tran = vec![0.0; n];
-    let mut k_rot = vec![0.0; n];
-    for k in 0..model.contacts.len() {
-        if let Some(g) = model.geometry(k) {
-            let c = &model.contacts[k];
-            if c.bond.is_some() || g.overlap > 0.0 {
-                let (i, j) = (c.i as usize, c.j as usize);
-                k_tran[i] += k_one;
-                k_tran[j] += k_one;
-                k_rot[i] += law.ks * g.arm_i * g.arm_i;
-                k_rot[j] += law.ks * g.arm_j * g.arm_j;
-            }
-        }
-    }
-    if let Some(jl) = &model.joint_law {
-        for c in &model.joint_contacts {
-            let (i, j) = (c.i as usize, c.j as usize);
-            let k = jl.kn.max(jl.ks) * c.area;
-            k_tran[i] += k;
-            k_tran[j] += k;
-            k_rot[i] += jl.ks * c.area * p.radius[i] * p.radius[i];
-            k_rot[j] += jl.ks * c.area * p.radius[j] * p.radius[j];
-        }
-    }
-    // A flat joint: the whole interface's stiffness in translation, and in rotation its shear
-    // at the arms plus the bending stiffness kn·t·(2R̄)³/12 of the interface.
-    for c in &model.flat_joints {
-        let (i, j) = (c.i as usize, c.j as usize);
-        let area = 2.0 * c.half_length * p.thickness;
-        let k = c.kn.max(c.ks) * area;
-        let bending = c.kn * p.thickness * (2.0 * c.half_length).powi(3) / 12.0;
-        k_tran[i] += k;
-        k_tran[j] += k;
-        k_rot[i] += c.ks * area * p.radius[i] * p.radius[i] + bending;
-        k_rot[j] += c.ks * area * p.radius[j] * p.radius[j] + bending;
-    }
-    for w in &model.walls {
-        let kw = w.law.kn.max(w.law.ks);
-        for i in 0..n {
-            let d = w.distance(p.body[i].pos);
-            if d < p.radius[i] {
-                k_tran[i] += kw;
-                k_rot[i] += w.law.ks * d * d;
-            }
-        }
-    }
-    let mut dt = f64::INFINITY;
-    for i in 0..n {
-        let kt = k_tran[i].max(k_one);
-        let kr = k_rot[i].max(law.ks * p.radius[i] * p.radius[i]);
-        dt = dt
-            .min((p.mass[i] / kt).sqrt())
-            .min((p.inertia[i] / kr).sqrt());
-    }
-    dt
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dem::bonds::ContactBond;
-    use crate::dem::contacts::Contact;
-
-    /// A particle flung to 1e200 m (or to infinity) does not make the cell grid overflow: the
-    /// cells grow, and the touching pair is still found.
-    #[test]
-    fn a_particle_flung_far_away_does_not_overflow_the_grid() {
-        use crate::dem::particles::Body;
-        let at = |x: f64, y: f64| Body {
-            pos: DVec2::new(x, y),
-            ..Default::default()
-        };
-        for far in [1e200, f64::INFINITY] {
-            let bodies = [at(0.0, 0.0), at(1.9, 0.0), at(far, far)];
-            let pairs = find_pairs(&bodies, &[1.0, 1.0, 1.0], 0.1);
-            assert_eq!(pairs, vec![(0, 1)], "far = {far}");
-        }
-    }
 
     /// Walls are stepped only against the particles near them at the last rebuild, so a wall
     /// that comes from far away must bring a rebuild with it: a platen driven at a resting disk
@@ -775,35 +679,5 @@ mod tests {
             }
         }
         assert!(touched && solver.rebuilds() > 1);
-    }
-
-    #[test]
-    fn merge_keeps_history_of_surviving_pairs_and_bonded_ones() {
-        let mut p = crate::dem::particles::Particles::new(1.0, 1.0);
-        for k in 0..6 {
-            p.push(DVec2::new(k as f64, 0.0), 0.4);
-        }
-        let law = crate::dem::contacts::LinearLaw {
-            kn: 1.0,
-            ks: 1.0,
-            friction: 0.5,
-            rolling: 0.0,
-        };
-        let mut model = Model::new(p, law, 0.0);
-        let mut a = Contact::new(0, 1);
-        a.shear_force = 3.0;
-        let mut b = Contact::new(0, 5);
-        b.bond = Some(ContactBond {
-            normal_strength_n: 1.0,
-            shear_strength_n: 1.0,
-        });
-        let c = Contact::new(2, 3);
-        model.contacts = vec![a, b, c];
-        let (merged, joints, _) = merge_history(&model, &[(0, 1), (1, 2)]);
-        assert!(joints.is_empty());
-        assert_eq!(merged.len(), 3);
-        assert_eq!(merged[0].shear_force, 3.0);
-        assert_eq!((merged[1].i, merged[1].j), (0, 5));
-        assert_eq!((merged[2].i, merged[2].j), (1, 2));
     }
 }

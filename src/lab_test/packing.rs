@@ -602,7 +602,7 @@ mod tests {
         p.push(DVec2::new(0.02, h / 3.0 - 0.01), 0.05);
         let law = LinearLaw::between_equal_particles(1e9, 1e9, 0.0);
         let mut model = Model::new(p, law, 0.7);
-        let mut solver = Solver::new(0.5, crate::dem::solver::TimeStep::Auto { safety: 0.8 });
+        let mut solver = Solver::new(0.5, crate::dem::timestep::TimeStep::Auto { safety: 0.8 });
         solver.prepare(&mut model);
         assert_eq!(model.coordination()[3], 0);
         let (end, grown) = enlarge_floaters(&mut model, &mut solver, 1, 1e5, 1.0);

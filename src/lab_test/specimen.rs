@@ -27,7 +27,8 @@ use crate::dem::flat_joint::{FlatJointInstall, FlatJointLaw, Interface};
 use crate::dem::joints::{layered, JointLaw};
 use crate::dem::model::{Model, MAX_WALLS};
 use crate::dem::particles::Particles;
-use crate::dem::solver::{Solver, TimeStep};
+use crate::dem::solver::Solver;
+use crate::dem::timestep::TimeStep;
 use crate::dem::walls::{Wall, WallRole};
 use crate::lab_test::packed::{packing_key, Packed, PackingStore};
 use crate::lab_test::packing::{
