@@ -90,6 +90,17 @@ fn cmd_rev(
             d.min_mpa, d.max_mpa, d.ratio, d.principal_deg
         );
     }
+    let tally = &report.json.quasi_static_by_size;
+    let (failed, releases, all) = tally.iter().fold((0, 0, 0), |(f, p, n), t| {
+        (
+            f + t.failed_loading,
+            p + t.past_at_releases_only,
+            n + t.specimens,
+        )
+    });
+    println!(
+        "quasi-static: {failed} of {all} specimens failed the platen-balance check while loading, {releases} more went past it only at load releases (rev.json's quasi_static_by_size)"
+    );
     let show = |v: Option<f64>| v.map(|s| format!("{s} m")).unwrap_or("not reached".into());
     println!(
         "{} runs in {:.0} s; REV from E {}, from UCS {}, from CIS {}, from failure patterns {} (paper: 6 m from the properties, 9 m from the patterns)\ntable {}, plot {}, report {}",

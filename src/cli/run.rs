@@ -154,6 +154,9 @@ fn cmd_run(path: &Path, dir: &Path, opts: RunOptions, quiet: bool) -> Result<()>
     for w in &out.warnings {
         eprintln!("warning: {w}");
     }
+    if let Some(note) = out.results.checks().releases(&scene.loading) {
+        eprintln!("note: {note}");
+    }
     let written = output::write_run_into(staging, &scene, &out, wall_s)
         .map_err(|e| OutputFailed::after_run(e, &staging_dir))?;
     pictures.failure(

@@ -358,8 +358,13 @@ pub struct RunSummary {
     #[serde(deserialize_with = "nan_if_null")]
     pub critical_timestep_s: f64,
     pub density_scaling: bool,
+    /// The platen imbalance before the peak: over every checked row, and outside load releases
+    /// (what the balance check reads: `lab_test::quasi_static`).
     #[serde(deserialize_with = "nan_if_null")]
     pub platen_imbalance_max: f64,
+    /// NaN in a summary written before the split (whose check read every row).
+    #[serde(default = "f64_nan", deserialize_with = "nan_if_null")]
+    pub platen_imbalance_loading_max: f64,
     #[serde(deserialize_with = "nan_if_null")]
     pub energy_ratio_max: f64,
     pub stop: String,
@@ -398,6 +403,10 @@ impl From<&StageEnd> for GenesisStageSummary {
             target: s.target,
         }
     }
+}
+
+fn f64_nan() -> f64 {
+    f64::NAN
 }
 
 fn nan_if_null<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
@@ -463,6 +472,7 @@ pub fn summary(scene: &Scene, out: &JobOutcome, wall_s: f64) -> RunSummary {
         critical_timestep_s: out.critical_dt,
         density_scaling: false,
         platen_imbalance_max: r.platen_imbalance_max,
+        platen_imbalance_loading_max: r.platen_imbalance_loading_max,
         energy_ratio_max: r.energy_ratio_max,
         stop: format!("{:?}", out.record.stop),
         warnings: out.warnings.clone(),

@@ -68,6 +68,21 @@ impl CurveRow {
     }
 }
 
+/// The first row of the largest stress in `curve`: its index and the stress (index 0 and −∞ when
+/// no row has a stress above −∞). The peak every reading of a test refers to.
+pub fn peak_row(curve: &[CurveRow]) -> (usize, f64) {
+    curve
+        .iter()
+        .enumerate()
+        .fold((0, f64::NEG_INFINITY), |best, (k, r)| {
+            if r.stress > best.1 {
+                (k, r.stress)
+            } else {
+                best
+            }
+        })
+}
+
 /// Why a test ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum StopReason {

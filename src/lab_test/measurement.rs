@@ -27,7 +27,8 @@
 //! - AE-rate peak: the stress at the end of the step window (1/50 of the steps to peak) with the
 //!   most events before the peak, and the same over the whole test.
 //! - Quasi-static checks, over pre-peak rows above 20 % of UCS: the largest
-//!   |σ_top − σ_bottom| / σ_mean, and the largest kinetic / strain energy.
+//!   |σ_top − σ_bottom| / σ_mean (over every row, and outside load releases: `quasi_static`),
+//!   and the largest kinetic / strain energy.
 //!
 //! Also the average stress tensor of the particles in a region, σ = −(1/V) Σ_p Σ_c (x_c − x_p) ⊗ F_c
 //! (Love–Weber), the second, independent measure of stress that the platen stress is checked
@@ -36,8 +37,9 @@
 use crate::dem::bonds::CrackKind;
 pub use crate::dem::stress::average_stress;
 use crate::lab_test::ae::{busiest_stress, rate_per_window, rate_window, AeWindow};
-use crate::lab_test::loading::{CurveRow, TestRecord};
-use crate::scene::{Loading, SpeedControl};
+use crate::lab_test::loading::{peak_row, CurveRow, TestRecord};
+use crate::lab_test::quasi_static::{self, Checks};
+use crate::scene::Loading;
 use serde::{Deserialize, Serialize};
 
 /// The results of one test (UCS, Brazilian or biaxial: all load the specimen in compression
@@ -78,7 +80,11 @@ pub struct CompressionResults {
     /// Stress at the AE-rate maximum over the whole test, Pa.
     pub ae_peak_stress_overall: Option<f64>,
     pub ae_windows: Vec<AeWindow>,
+    /// Largest platen imbalance before the peak, over every checked row, and over those
+    /// outside load releases (the balance check: `quasi_static`).
     pub platen_imbalance_max: f64,
+    #[serde(default)]
+    pub platen_imbalance_loading_max: f64,
     pub energy_ratio_max: f64,
 }
 
@@ -245,7 +251,7 @@ fn modulus_and_poisson(rows: &[&CurveRow]) -> (f64, f64) {
 /// Reads the results off a test record.
 pub fn analyse(record: &TestRecord) -> CompressionResults {
     let curve = &record.curve;
-    let (peak_idx, peak) = peak_of(curve);
+    let (peak_idx, peak) = peak_row(curve);
     let ucs = peak.max(0.0);
     // An empty curve (a test stopped before its first row) has nothing before the peak.
     let pre = if curve.is_empty() {
@@ -319,7 +325,7 @@ pub fn analyse(record: &TestRecord) -> CompressionResults {
     let ae_peak_stress_pre_peak = busiest_stress(&ae_windows, true);
     let ae_peak_stress_overall = busiest_stress(&ae_windows, false);
 
-    let (platen_imbalance_max, energy_ratio_max) = worst_checks(pre, ucs);
+    let checks = quasi_static::before_peak(pre, ucs);
 
     let count = |kind| record.cracks.iter().filter(|c| c.kind == kind).count();
     CompressionResults {
@@ -342,90 +348,27 @@ pub fn analyse(record: &TestRecord) -> CompressionResults {
         ae_peak_stress_pre_peak,
         ae_peak_stress_overall,
         ae_windows,
-        platen_imbalance_max,
-        energy_ratio_max,
+        platen_imbalance_max: checks.platen_imbalance,
+        platen_imbalance_loading_max: checks.platen_imbalance_loading,
+        energy_ratio_max: checks.energy_ratio,
     }
 }
 
 impl CompressionResults {
-    /// Warnings a user must see: failed quasi-static checks against `loading`'s tolerances, each
-    /// with the remedy its speed control offers.
+    /// The quasi-static checks' worst readings before the peak.
+    pub fn checks(&self) -> Checks {
+        Checks {
+            platen_imbalance: self.platen_imbalance_max,
+            platen_imbalance_loading: self.platen_imbalance_loading_max,
+            energy_ratio: self.energy_ratio_max,
+        }
+    }
+
+    /// Warnings a user must see: failed quasi-static checks against `loading`'s tolerances
+    /// (`quasi_static::Checks::warnings`).
     pub fn warnings(&self, loading: &Loading) -> Vec<String> {
-        let (balance_tolerance, energy_tolerance) = (
-            loading.platen_balance_tolerance,
-            loading.energy_ratio_tolerance,
-        );
-        let remedy = remedy(&loading.control);
-        let mut w = Vec::new();
-        if self.platen_imbalance_max > balance_tolerance {
-            w.push(format!(
-                "quasi-static check failed: top and bottom platen stresses differ by up to {:.1} % before the peak (tolerance {:.1} %); {remedy}",
-                100.0 * self.platen_imbalance_max,
-                100.0 * balance_tolerance
-            ));
-        }
-        if self.energy_ratio_max > energy_tolerance {
-            w.push(format!(
-                "quasi-static check failed: kinetic/strain energy reached {:.3} before the peak (tolerance {:.3}); {remedy}",
-                self.energy_ratio_max, energy_tolerance
-            ));
-        }
-        w
+        self.checks().warnings(loading)
     }
-}
-
-/// What to change when a test is not quasi-static, for the speed control it ran under.
-fn remedy(control: &SpeedControl) -> &'static str {
-    match control {
-        SpeedControl::Fixed => {
-            "lower loading.platen_velocity_m_s, or let the speed adapt (loading.control: Adaptive((min_factor: 0.02)))"
-        }
-        SpeedControl::Adaptive(a) if a.min_factor >= 1.0 => {
-            "let the adaptive speed slow the platen below its set speed (loading.control: Adaptive((min_factor: 0.02))), or lower loading.platen_velocity_m_s"
-        }
-        SpeedControl::Adaptive(_) => {
-            "lower loading.platen_velocity_m_s or loading.control's margin"
-        }
-    }
-}
-
-/// The worst of the two quasi-static checks before the peak of `curve` (the first row of the
-/// largest stress, as `analyse` reads it): the platen imbalance and kinetic over strain energy,
-/// over the rows at or above a fifth of the peak stress. `analyse` and the GUI's lights both read
-/// them here.
-pub fn quasi_static_checks(curve: &[CurveRow]) -> (f64, f64) {
-    if curve.is_empty() {
-        return (0.0, 0.0);
-    }
-    let (peak_idx, peak) = peak_of(curve);
-    worst_checks(&curve[..=peak_idx], peak.max(0.0))
-}
-
-/// The first row of the largest stress: its index and the stress (index 0 and −∞ when no row
-/// has a stress above −∞).
-fn peak_of(curve: &[CurveRow]) -> (usize, f64) {
-    curve
-        .iter()
-        .enumerate()
-        .fold((0, f64::NEG_INFINITY), |best, (k, r)| {
-            if r.stress > best.1 {
-                (k, r.stress)
-            } else {
-                best
-            }
-        })
-}
-
-fn worst_checks(pre: &[CurveRow], ucs: f64) -> (f64, f64) {
-    let mut platen_imbalance_max: f64 = 0.0;
-    let mut energy_ratio_max: f64 = 0.0;
-    for r in pre.iter().filter(|r| r.stress >= 0.2 * ucs) {
-        platen_imbalance_max = platen_imbalance_max.max(r.platen_imbalance());
-        if r.strain_energy > 0.0 {
-            energy_ratio_max = energy_ratio_max.max(r.kinetic_energy / r.strain_energy);
-        }
-    }
-    (platen_imbalance_max, energy_ratio_max)
 }
 
 #[cfg(test)]
@@ -664,18 +607,5 @@ mod tests {
             .filter(|&e| (0.0775..=0.2775).contains(&(parabola(e) / 5e7)))
             .collect();
         rows.iter().sum::<f64>() / rows.len() as f64
-    }
-
-    #[test]
-    fn a_failed_check_names_the_remedy_its_speed_control_offers() {
-        use crate::scene::AdaptiveSpeed;
-        assert!(remedy(&SpeedControl::Fixed).contains("loading.platen_velocity_m_s"));
-        let default = SpeedControl::Adaptive(AdaptiveSpeed::default());
-        assert!(remedy(&default).contains("min_factor"));
-        let slowing = SpeedControl::Adaptive(AdaptiveSpeed {
-            min_factor: 0.02,
-            ..AdaptiveSpeed::default()
-        });
-        assert!(remedy(&slowing).contains("margin"));
     }
 }

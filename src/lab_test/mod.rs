@@ -12,6 +12,7 @@ pub mod moment_tensor;
 pub mod packed;
 pub mod packing;
 pub mod pattern;
+pub mod quasi_static;
 pub mod seismicity;
 pub mod snapshot;
 pub mod specimen;

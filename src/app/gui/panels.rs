@@ -290,28 +290,39 @@ impl App {
             .enumerate()
             .max_by(|a, b| a.1.stress.total_cmp(&b.1.stress))
             .map_or(0, |(k, _)| k);
-        let (imbalance, energy) = crate::lab_test::measurement::quasi_static_checks(rows);
+        let checks = crate::lab_test::quasi_static::of_curve(rows);
         let after = peak_at + 1 < rows.len();
         let when = if after {
             "worst before the peak"
         } else {
             "worst so far"
         };
+        let releases = if checks.platen_imbalance > checks.platen_imbalance_loading {
+            format!(
+                ", {:.1} % at load releases",
+                100.0 * checks.platen_imbalance
+            )
+        } else {
+            String::new()
+        };
         indicator(
             ui,
-            light(imbalance, loading.platen_balance_tolerance),
+            light(
+                checks.platen_imbalance_loading,
+                loading.platen_balance_tolerance,
+            ),
             &format!(
-                "platen balance {:.1} % ({when}; tolerance {:.0} %)",
-                100.0 * imbalance,
+                "platen balance {:.1} % while loading{releases} ({when}; tolerance {:.0} %)",
+                100.0 * checks.platen_imbalance_loading,
                 100.0 * loading.platen_balance_tolerance
             ),
         );
         indicator(
             ui,
-            light(energy, loading.energy_ratio_tolerance),
+            light(checks.energy_ratio, loading.energy_ratio_tolerance),
             &format!(
                 "kinetic/strain energy {:.1e} ({when}; tolerance {:.0e})",
-                energy, loading.energy_ratio_tolerance
+                checks.energy_ratio, loading.energy_ratio_tolerance
             ),
         );
         if let Some(r) = &self.results {

@@ -242,6 +242,10 @@ pub fn directional_ucs(rows: &[RevRow], size: f64) -> Option<DirectionalUcs> {
     })
 }
 
+fn f64_nan() -> f64 {
+    f64::NAN
+}
+
 /// One finished specimen, as rev.csv has it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RevRow {
@@ -267,6 +271,13 @@ pub struct RevRow {
     /// The specimen's Rmin, m: its resolution (`rev.particles`, `rev.grains_per_spacing`).
     #[serde(default)]
     pub r_min_m: f64,
+    /// The platen imbalance before the peak, over every checked row and outside load releases
+    /// (the balance check, `lab_test::quasi_static`): whether the specimen was loaded
+    /// quasi-statically.
+    #[serde(default)]
+    pub platen_imbalance_max: f64,
+    #[serde(default = "f64_nan")]
+    pub platen_imbalance_loading_max: f64,
     pub cracks_tensile: usize,
     pub cracks_shear: usize,
     pub cracks_joint_tensile: usize,
@@ -497,6 +508,8 @@ mod tests {
             young_upper_gpa: 1.0,
             joint_contact_fraction: 0.0,
             coordination: 4.0,
+            platen_imbalance_max: 0.0,
+            platen_imbalance_loading_max: 0.0,
             r_min_m: 0.01,
             cracks_tensile: 0,
             cracks_shear: 0,

@@ -27,6 +27,9 @@ pub struct RevReport {
     pub directional_ucs: Vec<LabelledDirectionalUcs>,
     pub resolution: Vec<ResolutionEntry>,
     pub hoek_brown_mass_ucs_mpa: Option<Vec<HoekBrownMass>>,
+    /// Per size, how many specimens failed the platen-balance check while loading, and how many
+    /// more went past its tolerance only at load releases.
+    pub quasi_static_by_size: Vec<QuasiStaticTally>,
     pub paper: PaperRev,
     pub runs: usize,
     pub wall_s: f64,
@@ -48,6 +51,58 @@ pub struct ResolutionEntry {
     pub ucs_mpa: [f64; 2],
     pub cis_mpa: [f64; 2],
     pub specimens: usize,
+}
+
+/// The platen-balance check over one size's specimens (`lab_test::quasi_static`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct QuasiStaticTally {
+    pub size_m: f64,
+    pub specimens: usize,
+    /// Specimens whose platens disagreed past the tolerance while loading: not quasi-static.
+    pub failed_loading: usize,
+    /// Specimens within it while loading whose platens disagreed past it at load releases.
+    pub past_at_releases_only: usize,
+    /// The worst imbalance while loading, and at releases.
+    pub worst_loading: f64,
+    pub worst: f64,
+}
+
+/// The tally per size of `rows`, against the balance `tolerance`.
+pub fn quasi_static_by_size(
+    rows: &[RevRow],
+    sizes: &[f64],
+    tolerance: f64,
+) -> Vec<QuasiStaticTally> {
+    sizes
+        .iter()
+        .map(|&size| {
+            let of_size: Vec<&RevRow> = rows.iter().filter(|r| r.size_m == size).collect();
+            // A run from before the split (NaN) keeps the verdict of its whole-curve reading.
+            let failed = |r: &&&RevRow| {
+                r.platen_imbalance_loading_max > tolerance
+                    || (r.platen_imbalance_loading_max.is_nan()
+                        && r.platen_imbalance_max > tolerance)
+            };
+            QuasiStaticTally {
+                size_m: size,
+                specimens: of_size.len(),
+                failed_loading: of_size.iter().filter(failed).count(),
+                past_at_releases_only: of_size
+                    .iter()
+                    .filter(|r| !failed(r) && r.platen_imbalance_max > tolerance)
+                    .count(),
+                worst_loading: of_size
+                    .iter()
+                    .map(|r| r.platen_imbalance_loading_max)
+                    .filter(|v| v.is_finite())
+                    .fold(0.0, f64::max),
+                worst: of_size
+                    .iter()
+                    .map(|r| r.platen_imbalance_max)
+                    .fold(0.0, f64::max),
+            }
+        })
+        .collect()
 }
 
 /// The rock mass's UCS by the Hoek–Brown criterion at one GSI, for comparison.
@@ -117,6 +172,8 @@ pub fn study(
             joint_contact_fraction: s.joint_contact_fraction,
             coordination: s.coordination,
             r_min_m: r.scene.specimen.r_min_m,
+            platen_imbalance_max: s.platen_imbalance_max,
+            platen_imbalance_loading_max: s.platen_imbalance_loading_max,
             cracks_tensile: s.cracks_tensile,
             cracks_shear: s.cracks_shear,
             cracks_joint_tensile: s.cracks_joint_tensile,
@@ -228,6 +285,11 @@ pub fn study(
                 })
                 .collect()
         }),
+        quasi_static_by_size: quasi_static_by_size(
+            &rows,
+            &spec.sizes_m,
+            base.loading.platen_balance_tolerance,
+        ),
         paper: PaperRev::default(),
         runs: rows.len(),
         wall_s: t0.elapsed().as_secs_f64(),
