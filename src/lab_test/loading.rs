@@ -109,6 +109,14 @@ pub struct TestRecord {
     pub width: f64,
     pub height: f64,
     pub thickness: f64,
+    /// The platen-balance tolerance the test ran against (`loading.platen_balance_tolerance`),
+    /// which the quasi-static check reads the platens' highs by (`quasi_static`).
+    #[serde(default = "default_balance_tolerance")]
+    pub platen_balance_tolerance: f64,
+}
+
+fn default_balance_tolerance() -> f64 {
+    Loading::default().platen_balance_tolerance
 }
 
 /// What the observer sees at each recorded row.
@@ -388,6 +396,7 @@ impl LabTest {
             width: self.specimen.width,
             height: self.h0,
             thickness: self.specimen.model.particles.thickness,
+            platen_balance_tolerance: self.loading.platen_balance_tolerance,
         }
     }
 }

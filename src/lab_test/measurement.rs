@@ -325,7 +325,7 @@ pub fn analyse(record: &TestRecord) -> CompressionResults {
     let ae_peak_stress_pre_peak = busiest_stress(&ae_windows, true);
     let ae_peak_stress_overall = busiest_stress(&ae_windows, false);
 
-    let checks = quasi_static::before_peak(pre, ucs);
+    let checks = quasi_static::before_peak(pre, ucs, record.platen_balance_tolerance);
 
     let count = |kind| record.cracks.iter().filter(|c| c.kind == kind).count();
     CompressionResults {
@@ -410,6 +410,7 @@ mod tests {
             width: 1.0,
             height: 2.0,
             thickness: 1.0,
+            platen_balance_tolerance: 0.05,
         }
     }
 

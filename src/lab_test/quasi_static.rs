@@ -11,22 +11,19 @@
 //! is released: one platen's stress falls (the release reaches it first), the other's not yet,
 //! and the two disagree for a few wave transits however slowly the platen moves (at 6 m, four
 //! times slower loading took one such burst from 10.2 % to 6.4 %, README). Each AE event is such
-//! a release. The balance check is what speed control answers to, so it reads the rows where
-//! the disagreement is the loading's; rows where it is a release's are reported beside it.
+//! a release. The balance check is what speed control answers to, so it reads the loading's
+//! share of the disagreement, and the whole disagreement is reported beside it.
 //!
-//! A row's disagreement is a **release's** when one platen's stress stands below the highest it
-//! has carried so far by at least `RELEASE_SHARE` of the disagreement: under loading alone
-//! neither platen's stress falls, so the fall is the specimen giving load back. The rest of a
-//! release's disagreement is the other platen's share of the same wave (a wave reflected at a
-//! platen doubles there) and what the platens disagreed by before it. A test run too fast is not
-//! excused by this: its disagreement builds up while both platens' stresses rise.
+//! **The loading's share** of a row's disagreement |σtop − σbottom| is what is left once the
+//! load a platen has given back is added back to it: the disagreement less the larger of the two
+//! platens' falls below the highest stress each carried since the platens last agreed within
+//! the tolerance. Under loading alone neither platen's stress falls, so the share is the whole
+//! disagreement; a test run too fast is not excused, its disagreement builds while both stresses
+//! rise. The highs are taken only since the platens last agreed, so a release does not excuse
+//! the loading that follows it, once its own ringing has died down.
 
 use crate::lab_test::loading::{peak_row, CurveRow};
 use crate::scene::{Loading, SpeedControl};
-
-/// The share of a row's platen disagreement that one platen's fall from its highest stress must
-/// make up for the row to count as a release (see the module doc).
-pub const RELEASE_SHARE: f64 = 0.5;
 
 /// Rows below this fraction of the peak stress are not checked.
 const CHECKED_FROM: f64 = 0.2;
@@ -36,28 +33,33 @@ const CHECKED_FROM: f64 = 0.2;
 pub struct Checks {
     /// Largest platen imbalance over every checked row.
     pub platen_imbalance: f64,
-    /// Largest platen imbalance over the checked rows outside load releases: the balance check.
+    /// Largest loading's share of the imbalance (see the module doc): the balance check.
     pub platen_imbalance_loading: f64,
     /// Largest kinetic over strain energy.
     pub energy_ratio: f64,
 }
 
-/// The checks over `pre`, the rows up to and including the peak row, `peak` its stress.
-pub fn before_peak(pre: &[CurveRow], peak: f64) -> Checks {
+/// The checks over `pre`, the rows up to and including the peak row, `peak` its stress, with the
+/// platen-balance `tolerance` (`loading.platen_balance_tolerance`; since when the platens' highs
+/// are read).
+pub fn before_peak(pre: &[CurveRow], peak: f64, tolerance: f64) -> Checks {
     let mut c = Checks::default();
     let (mut top_high, mut bottom_high) = (f64::NEG_INFINITY, f64::NEG_INFINITY);
     for r in pre {
-        top_high = top_high.max(r.stress_top);
-        bottom_high = bottom_high.max(r.stress_bottom);
+        let disagreement = (r.stress_top - r.stress_bottom).abs();
+        if r.stress > 0.0 && disagreement <= tolerance * r.stress {
+            (top_high, bottom_high) = (r.stress_top, r.stress_bottom);
+        } else {
+            top_high = top_high.max(r.stress_top);
+            bottom_high = bottom_high.max(r.stress_bottom);
+        }
         if r.stress < CHECKED_FROM * peak {
             continue;
         }
-        let imbalance = r.platen_imbalance();
-        c.platen_imbalance = c.platen_imbalance.max(imbalance);
-        let fall = (top_high - r.stress_top).max(bottom_high - r.stress_bottom) / r.stress;
-        if fall < RELEASE_SHARE * imbalance {
-            c.platen_imbalance_loading = c.platen_imbalance_loading.max(imbalance);
-        }
+        c.platen_imbalance = c.platen_imbalance.max(disagreement / r.stress);
+        let given_back = (top_high - r.stress_top).max(bottom_high - r.stress_bottom);
+        let loading = (disagreement - given_back).max(0.0) / r.stress;
+        c.platen_imbalance_loading = c.platen_imbalance_loading.max(loading);
         if r.strain_energy > 0.0 {
             c.energy_ratio = c.energy_ratio.max(r.kinetic_energy / r.strain_energy);
         }
@@ -67,12 +69,12 @@ pub fn before_peak(pre: &[CurveRow], peak: f64) -> Checks {
 
 /// The checks over a whole curve, before its peak (the first row of the largest stress, as
 /// `measurement::analyse` reads it: `loading::peak_row`); the GUI's lights read them here.
-pub fn of_curve(curve: &[CurveRow]) -> Checks {
+pub fn of_curve(curve: &[CurveRow], tolerance: f64) -> Checks {
     if curve.is_empty() {
         return Checks::default();
     }
     let (peak_idx, peak) = peak_row(curve);
-    before_peak(&curve[..=peak_idx], peak.max(0.0))
+    before_peak(&curve[..=peak_idx], peak.max(0.0), tolerance)
 }
 
 impl Checks {
@@ -166,13 +168,15 @@ mod tests {
         )
     }
 
+    const TOLERANCE: f64 = 0.05;
+
     #[test]
     fn a_disagreement_that_builds_while_both_platens_rise_is_the_loadings() {
         // A test run too fast: the top platen leads by 8 % and more, and both stresses rise.
         let curve: Vec<CurveRow> = (1..=10)
             .map(|k| split(1e6 * k as f64, 0.08 + 0.001 * k as f64))
             .collect();
-        let c = of_curve(&curve);
+        let c = of_curve(&curve, TOLERANCE);
         assert!((c.platen_imbalance - 0.09).abs() < 1e-12);
         assert_eq!(c.platen_imbalance_loading, c.platen_imbalance);
         let loading = Loading::default();
@@ -181,47 +185,80 @@ mod tests {
         assert_eq!(c.releases(&loading), None);
     }
 
-    #[test]
-    fn a_release_that_drops_one_platen_is_not_the_loadings() {
-        // Loading balanced within 1 %, then a burst: the bottom platen loses 5 % of the stress
-        // while the top one holds, and the two disagree by 6 % — 5/6 of it the bottom's fall.
+    /// Nine rows loading to 90 MPa with the platens 1 % apart, then `next`, then the peak at
+    /// 100 MPa (the checks read the rows before it).
+    fn loaded_then(next: impl Fn(&CurveRow) -> CurveRow) -> Vec<CurveRow> {
         let mut curve: Vec<CurveRow> = (1..=9).map(|k| split(1e7 * k as f64, 0.01)).collect();
-        let before = curve[8];
-        let (top, bottom) = (before.stress_top, before.stress_bottom - 0.05 * 9e7);
-        curve.push(row((top + bottom) / 2.0, top, bottom));
-        curve.push(split(9.5e7, 0.01));
-        let c = of_curve(&curve);
-        let burst = curve[9].platen_imbalance();
-        assert!(burst > 0.05, "{burst}");
-        assert!((c.platen_imbalance - burst).abs() < 1e-12);
-        assert!((c.platen_imbalance_loading - 0.01).abs() < 1e-12);
+        let next = next(&curve[8]);
+        curve.push(next);
+        curve.push(split(1e8, 0.01));
+        curve
+    }
+
+    #[test]
+    fn the_load_a_platen_gives_back_is_not_the_loadings() {
+        // A burst: the bottom platen gives back 5 % of the stress while the top one holds. The
+        // platens disagree by 6 % of the new stress; the loading's share is the 1 % they
+        // disagreed by before, over the new stress.
+        let curve = loaded_then(|before| {
+            let bottom = before.stress_bottom - 0.05 * 9e7;
+            row(
+                (before.stress_top + bottom) / 2.0,
+                before.stress_top,
+                bottom,
+            )
+        });
+        let burst = curve[9];
+        assert!(
+            burst.platen_imbalance() > 0.06,
+            "{}",
+            burst.platen_imbalance()
+        );
+        let c = of_curve(&curve, TOLERANCE);
+        assert!((c.platen_imbalance - burst.platen_imbalance()).abs() < 1e-12);
+        let before = 0.01 * 9e7;
+        assert!((c.platen_imbalance_loading - before / burst.stress).abs() < 1e-12);
         let loading = Loading::default();
         assert!(c.warnings(&loading).is_empty());
         assert!(c.releases(&loading).unwrap().contains("while loading"));
     }
 
     #[test]
-    fn a_small_fall_does_not_excuse_a_large_disagreement() {
-        // A platen 1 % below its high cannot account for a 6 % disagreement (less than half of
-        // it): the row is the loading's.
-        let mut curve: Vec<CurveRow> = (1..=9).map(|k| split(1e7 * k as f64, 0.01)).collect();
-        let before = curve[8];
-        let bottom = before.stress_bottom - 0.01 * 9e7;
-        let top = bottom * 1.06 / 0.94;
-        curve.push(row((top + bottom) / 2.0, top, bottom));
-        let c = of_curve(&curve);
-        assert!(c.platen_imbalance_loading > 0.05);
-        assert_eq!(c.platen_imbalance_loading, c.platen_imbalance);
+    fn a_small_fall_excuses_only_itself() {
+        // The bottom platen gives back 1 % of 90 MPa while the top one leads by 8 % more: the
+        // loading's share is the disagreement less the 0.9 MPa given back, and fails.
+        let curve = loaded_then(|before| {
+            let bottom = before.stress_bottom - 0.01 * 9e7;
+            let top = before.stress_top + 0.08 * 9e7;
+            row((top + bottom) / 2.0, top, bottom)
+        });
+        let last = curve[9];
+        let c = of_curve(&curve, TOLERANCE);
+        let share = ((last.stress_top - last.stress_bottom) - 0.01 * 9e7) / last.stress;
+        assert!((c.platen_imbalance_loading - share).abs() < 1e-12);
+        assert!(share > TOLERANCE);
         assert_eq!(c.warnings(&Loading::default()).len(), 1);
+    }
+
+    #[test]
+    fn a_release_does_not_excuse_the_loading_after_its_ringing() {
+        // A release takes both platens 20 % down; they agree again (within the tolerance), then
+        // reload too fast, the top 8 % ahead while both stay below their old highs.
+        let mut curve: Vec<CurveRow> = (1..=9).map(|k| split(1e7 * k as f64, 0.01)).collect();
+        curve.push(split(7.2e7, 0.01));
+        curve.push(split(8.0e7, 0.08));
+        curve.push(split(1e8, 0.01));
+        let c = of_curve(&curve, TOLERANCE);
+        assert!((c.platen_imbalance_loading - 0.08).abs() < 1e-12);
     }
 
     #[test]
     fn rows_below_a_fifth_of_the_peak_are_not_checked() {
         let mut curve = vec![split(1e6, 0.5)];
         curve.extend((1..=10).map(|k| split(1e7 * k as f64, 0.01)));
-        let c = of_curve(&curve);
+        let c = of_curve(&curve, TOLERANCE);
         assert!((c.platen_imbalance - 0.01).abs() < 1e-12);
-        assert_eq!(of_curve(&[]), Checks::default());
+        assert_eq!(of_curve(&[], TOLERANCE), Checks::default());
     }
 
     #[test]

@@ -200,6 +200,7 @@ mod tests {
             width: 0.05,
             height: 0.1,
             thickness: 1.0,
+            platen_balance_tolerance: 0.05,
         };
         let mut results = analyse(&record);
         assert_eq!(results.peak_step, 100);

@@ -290,7 +290,8 @@ impl App {
             .enumerate()
             .max_by(|a, b| a.1.stress.total_cmp(&b.1.stress))
             .map_or(0, |(k, _)| k);
-        let checks = crate::lab_test::quasi_static::of_curve(rows);
+        let checks =
+            crate::lab_test::quasi_static::of_curve(rows, loading.platen_balance_tolerance);
         let after = peak_at + 1 < rows.len();
         let when = if after {
             "worst before the peak"
