@@ -76,9 +76,9 @@ pub struct PlatenSpeed {
 
 /// The speed grows only while the envelope of the checks reads at most this share of the margin
 /// at the present speed. The rule takes the readings to grow in proportion to the speed; a part
-/// that does not (local damping's force against the motion, a block of a jointed specimen that
-/// rocks) would otherwise let the speed creep up, a little at every row, while the checks read
-/// just under the margin, and the cracking would then begin at several times the scene's speed.
+/// that does not would otherwise let the speed creep up, a little at every row, while the checks
+/// read just under the margin, and the cracking would then begin at several times the scene's
+/// speed.
 const GROW_BELOW: f64 = 0.5;
 
 /// Below this fraction of the peak so far the test is past its peak (or in a dip before it),

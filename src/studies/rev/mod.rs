@@ -495,6 +495,34 @@ mod tests {
         assert!(hoek_brown_mass_ucs(1.0, 60.0) > hoek_brown_mass_ucs(1.0, 50.0));
     }
 
+    #[test]
+    fn the_quasi_static_tally_counts_the_loadings_failures_apart_from_the_releases() {
+        let with = |size: f64, all: f64, loading: f64| RevRow {
+            platen_imbalance_max: all,
+            platen_imbalance_loading_max: loading,
+            ..row(size, 0.0, 1, 1.0)
+        };
+        let rows = [
+            with(1.0, 0.03, 0.03),     // within
+            with(1.0, 0.10, 0.02),     // past only at a release
+            with(1.0, 0.08, 0.06),     // failed while loading
+            with(1.0, 0.07, f64::NAN), // a run from before the split keeps its verdict
+            with(2.0, 0.01, 0.01),
+        ];
+        let t = super::report::quasi_static_by_size(&rows, &[1.0, 2.0], 0.05);
+        assert_eq!((t[0].specimens, t[0].failed_loading), (4, 2));
+        assert_eq!(t[0].past_at_releases_only, 1);
+        assert_eq!((t[0].worst_loading, t[0].worst), (0.06, 0.10));
+        assert_eq!(
+            (
+                t[1].specimens,
+                t[1].failed_loading,
+                t[1].past_at_releases_only
+            ),
+            (1, 0, 0)
+        );
+    }
+
     fn row(size: f64, theta: f64, r: usize, ucs: f64) -> RevRow {
         RevRow {
             size_m: size,
