@@ -17,10 +17,12 @@
 //! **The loading's share** of a row's disagreement |σtop − σbottom| is what is left once the
 //! load a platen has given back is added back to it: the disagreement less the larger of the two
 //! platens' falls below the highest stress each carried since the platens last agreed within
-//! the tolerance. Under loading alone neither platen's stress falls, so the share is the whole
-//! disagreement; a test run too fast is not excused, its disagreement builds while both stresses
-//! rise. The highs are taken only since the platens last agreed, so a release does not excuse
-//! the loading that follows it, once its own ringing has died down.
+//! the tolerance on a rising curve. Under loading alone neither platen's stress falls, so the
+//! share is the whole disagreement; a test run too fast is not excused, its disagreement builds
+//! while both stresses rise. The highs are taken only since the platens last agreed, so a
+//! release does not excuse the loading that follows it once its ringing has died down and the
+//! curve rises again; and not from a row of a release itself (the stress falling), whose
+//! platens may still agree while one of them is already giving load back.
 
 use crate::lab_test::loading::{peak_row, CurveRow};
 use crate::scene::{Loading, SpeedControl};
@@ -45,9 +47,12 @@ pub struct Checks {
 pub fn before_peak(pre: &[CurveRow], peak: f64, tolerance: f64) -> Checks {
     let mut c = Checks::default();
     let (mut top_high, mut bottom_high) = (f64::NEG_INFINITY, f64::NEG_INFINITY);
+    let mut last_stress = f64::NEG_INFINITY;
     for r in pre {
         let disagreement = (r.stress_top - r.stress_bottom).abs();
-        if r.stress > 0.0 && disagreement <= tolerance * r.stress {
+        let rising = r.stress >= last_stress;
+        last_stress = r.stress;
+        if rising && r.stress > 0.0 && disagreement <= tolerance * r.stress {
             (top_high, bottom_high) = (r.stress_top, r.stress_bottom);
         } else {
             top_high = top_high.max(r.stress_top);
@@ -242,14 +247,39 @@ mod tests {
 
     #[test]
     fn a_release_does_not_excuse_the_loading_after_its_ringing() {
-        // A release takes both platens 20 % down; they agree again (within the tolerance), then
-        // reload too fast, the top 8 % ahead while both stay below their old highs.
+        // A release takes both platens 20 % down; they agree again (within the tolerance) as
+        // the curve rises, then reload too fast, the top 8 % ahead while both stay below their
+        // old highs.
         let mut curve: Vec<CurveRow> = (1..=9).map(|k| split(1e7 * k as f64, 0.01)).collect();
         curve.push(split(7.2e7, 0.01));
+        curve.push(split(7.6e7, 0.01));
         curve.push(split(8.0e7, 0.08));
         curve.push(split(1e8, 0.01));
         let c = of_curve(&curve, TOLERANCE);
         assert!((c.platen_imbalance_loading - 0.08).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_release_that_begins_while_the_platens_agree_is_counted_from_before_it() {
+        // The top platen gives load back over four rows, 2 % of the stress a row, the bottom
+        // one holding: the first rows still agree within the tolerance, but the stress falls,
+        // so the highs stay those of the row before the release: the top's fall covers the
+        // whole disagreement, and the loading's share is the 1 % of the rows before it.
+        // (Highs reset at the agreeing rows of the release would leave 3.1 % at its last row.)
+        let mut curve: Vec<CurveRow> = (1..=9).map(|k| split(1e7 * k as f64, 0.01)).collect();
+        let before = curve[8];
+        for k in 1..=4 {
+            let top = before.stress_top - 0.02 * 9e7 * k as f64;
+            curve.push(row(
+                (top + before.stress_bottom) / 2.0,
+                top,
+                before.stress_bottom,
+            ));
+        }
+        curve.push(split(1e8, 0.01));
+        let c = of_curve(&curve, TOLERANCE);
+        assert!(c.platen_imbalance > 0.07, "{}", c.platen_imbalance);
+        assert!((c.platen_imbalance_loading - 0.01).abs() < 1e-12, "{c:?}");
     }
 
     #[test]
