@@ -30,9 +30,6 @@
 //!    the ceiling and the floor. The envelope is the largest of the last rows, fading over
 //!    three elastic-wave transits of the specimen: longer than the delay between a change of
 //!    speed and what the platens read of it, so the rule does not chase its own echo.
-//!    The speed rises toward it only while the checks read at most half the margin at the
-//!    present speed (`GROW_BELOW`): a part of the readings that does not grow with the speed
-//!    would otherwise let it creep up row by row.
 //! 4. **Rate of change**: towards the target the speed may grow by at most a quarter, or fall to
 //!    half, per wave transit, so a change of speed sends no step into the specimen that the
 //!    checks would then read as imbalance (PFC-style local damping hardly damps that ringing
@@ -73,13 +70,6 @@ pub struct PlatenSpeed {
     bulk_density: f64,
     height: f64,
 }
-
-/// The speed grows only while the envelope of the checks reads at most this share of the margin
-/// at the present speed. The rule takes the readings to grow in proportion to the speed; a part
-/// that does not would otherwise let the speed creep up, a little at every row, while the checks
-/// read just under the margin, and the cracking would then begin at several times the scene's
-/// speed.
-const GROW_BELOW: f64 = 0.5;
 
 /// Below this fraction of the peak so far the test is past its peak (or in a dip before it),
 /// where no quasi-static check reads: the speed is held as it was.
@@ -192,12 +182,6 @@ impl PlatenSpeed {
             base
         } else {
             base * rule.min_factor
-        };
-        // Grow only while the checks read at most `GROW_BELOW` of the margin at this speed.
-        let target = if target > self.speed && self.sensitivity * self.speed > GROW_BELOW {
-            self.speed
-        } else {
-            target
         };
         let target = target.min(ceiling).max(floor);
         let grow = MAX_GROWTH_PER_TRANSIT.powf(1.0 / rows);
@@ -347,34 +331,6 @@ mod tests {
             step += 50;
         }
         s.at(step)
-    }
-
-    #[test]
-    fn a_reading_that_does_not_grow_with_the_speed_does_not_let_it_creep_up() {
-        // The platens disagree by the same share at every speed, the rock intact (ceiling 8 ×
-        // the scene's 0.1 m/s). At 2.2 % (0.88 of the 2.5 % aim) the speed stays at the scene's;
-        // at 1 % (0.4 of it) the checks read under `GROW_BELOW` and it rises to the ceiling.
-        for (imbalance, settled) in [(0.022, 0.1), (0.01, 0.8)] {
-            let mut s = Rig::new(&adaptive(), 0.1, 2500.0, FEW);
-            let mut step = 200;
-            for _ in 0..400 {
-                let mut r = row(
-                    1e7,
-                    1e7 * (1.0 + 0.5 * imbalance),
-                    1e7 * (1.0 - 0.5 * imbalance),
-                    0.0,
-                    1.0,
-                );
-                r.platen_speed = s.at(step);
-                s.observe(&reading(&r, 0), step);
-                step += 50;
-            }
-            assert!(
-                (s.at(step) - settled).abs() < 1e-12,
-                "{imbalance}: {}",
-                s.at(step)
-            );
-        }
     }
 
     /// Bonds few enough that one broken bond is the cracking phase (5e-4 of them is 0.5).
