@@ -68,6 +68,30 @@ impl CurveRow {
     }
 }
 
+#[cfg(test)]
+impl CurveRow {
+    /// A row at `stress`, both platens at it, everything else zero: what tests build theirs from.
+    pub fn at_stress(stress: f64) -> CurveRow {
+        CurveRow {
+            step: 0,
+            time_s: 0.0,
+            strain_axial: 0.0,
+            strain_lateral: 0.0,
+            stress,
+            stress_top: stress,
+            stress_bottom: stress,
+            stress_lateral: 0.0,
+            cracks_tensile: 0,
+            cracks_shear: 0,
+            cracks_joint_tensile: 0,
+            cracks_joint_shear: 0,
+            kinetic_energy: 0.0,
+            strain_energy: 0.0,
+            platen_speed: 0.0,
+        }
+    }
+}
+
 /// The first row of the largest stress in `curve`: its index and the stress (index 0 and −∞ when
 /// no row has a stress above −∞). The peak every reading of a test refers to.
 pub fn peak_row(curve: &[CurveRow]) -> (usize, f64) {

@@ -377,21 +377,10 @@ mod tests {
 
     fn row(strain_axial: f64, strain_lateral: f64, stress: f64, stress_lateral: f64) -> CurveRow {
         CurveRow {
-            step: 0,
-            time_s: 0.0,
             strain_axial,
             strain_lateral,
-            stress,
-            stress_top: stress,
-            stress_bottom: stress,
             stress_lateral,
-            cracks_tensile: 0,
-            cracks_shear: 0,
-            cracks_joint_tensile: 0,
-            cracks_joint_shear: 0,
-            kinetic_energy: 0.0,
-            strain_energy: 0.0,
-            platen_speed: 0.0,
+            ..CurveRow::at_stress(stress)
         }
     }
 

@@ -146,21 +146,11 @@ mod tests {
     /// A row at `stress` with the platens at `top` and `bottom`, Pa.
     fn row(stress: f64, top: f64, bottom: f64) -> CurveRow {
         CurveRow {
-            step: 0,
-            time_s: 0.0,
             strain_axial: stress / 1e10,
-            strain_lateral: 0.0,
-            stress,
             stress_top: top,
             stress_bottom: bottom,
-            stress_lateral: 0.0,
-            cracks_tensile: 0,
-            cracks_shear: 0,
-            cracks_joint_tensile: 0,
-            cracks_joint_shear: 0,
-            kinetic_energy: 0.0,
             strain_energy: 1.0,
-            platen_speed: 0.0,
+            ..CurveRow::at_stress(stress)
         }
     }
 

@@ -160,18 +160,9 @@ mod tests {
             step,
             time_s: step as f64,
             strain_axial: step as f64 * 1e-5,
-            strain_lateral: 0.0,
-            stress,
-            stress_top: stress,
-            stress_bottom: stress,
-            stress_lateral: 0.0,
-            cracks_tensile: 0,
-            cracks_shear: 0,
-            cracks_joint_tensile: 0,
-            cracks_joint_shear: 0,
-            kinetic_energy: 0.0,
             strain_energy: 1.0,
             platen_speed: 0.1,
+            ..CurveRow::at_stress(stress)
         };
         let curve: Vec<CurveRow> = (1..=130)
             .map(|s| {
