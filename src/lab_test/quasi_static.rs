@@ -11,8 +11,9 @@
 //! is released: one platen's stress falls (the release reaches it first), the other's not yet,
 //! and the two disagree for a few wave transits however slowly the platen moves (at 6 m, four
 //! times slower loading took one such burst from 10.2 % to 6.4 %, README). Each AE event is such
-//! a release. The balance check is what speed control answers to, so it reads the loading's
-//! share of the disagreement, and the whole disagreement is reported beside it.
+//! a release. The balance check is about the loading rate, so it reads the loading's share of the
+//! disagreement, and the whole disagreement is reported beside it. (The adaptive speed control,
+//! `speed_control`, reads the whole disagreement: it slows at a release too, the cautious side.)
 //!
 //! **The loading's share** of a row's disagreement |σtop − σbottom| is what is left once the
 //! load a platen has given back is added back to it: the disagreement less the larger of the two
@@ -109,14 +110,14 @@ impl Checks {
         w
     }
 
-    /// A note on the platens' disagreement at load releases, when it went past the tolerance
-    /// while the loading itself stayed within it (None otherwise).
+    /// A note on the platens' disagreement at load releases, when the whole disagreement went
+    /// past the tolerance and past the loading's share (None otherwise).
     pub fn releases(&self, loading: &Loading) -> Option<String> {
         let tolerance = loading.platen_balance_tolerance;
         (self.platen_imbalance > tolerance && self.platen_imbalance > self.platen_imbalance_loading)
             .then(|| {
                 format!(
-                    "the platen stresses differed by up to {:.1} % at load releases (bursts of cracking or joint slip: the specimen's own waves, which slower loading does not remove); {:.1} % while loading",
+                    "the platen stresses differed by up to {:.1} % at load releases (bursts of cracking or joint slip: the specimen's own waves, not the loading rate's); {:.1} % while loading",
                     100.0 * self.platen_imbalance,
                     100.0 * self.platen_imbalance_loading
                 )
@@ -134,7 +135,7 @@ fn remedy(control: &SpeedControl) -> &'static str {
             "let the adaptive speed slow the platen below its set speed (loading.control: Adaptive((min_factor: 0.02))), or lower loading.platen_velocity_m_s"
         }
         SpeedControl::Adaptive(_) => {
-            "lower loading.platen_velocity_m_s or loading.control's margin"
+            "lower loading.platen_velocity_m_s, or loading.control's margin or max_factor (1.0: no speed-up while the rock is intact)"
         }
     }
 }
