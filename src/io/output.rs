@@ -11,6 +11,7 @@ use crate::io::seismic::SeismicitySummary;
 use crate::lab_test::ae::Crack;
 use crate::lab_test::job::JobOutcome;
 use crate::lab_test::loading::CurveRow;
+use crate::lab_test::measurement::f64_nan;
 use crate::lab_test::pattern::{CrackMark, FailurePattern};
 use crate::lab_test::specimen::StageEnd;
 use crate::scene::{Scene, MPA};
@@ -403,10 +404,6 @@ impl From<&StageEnd> for GenesisStageSummary {
             target: s.target,
         }
     }
-}
-
-fn f64_nan() -> f64 {
-    f64::NAN
 }
 
 fn nan_if_null<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {

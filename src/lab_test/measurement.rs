@@ -83,12 +83,13 @@ pub struct CompressionResults {
     /// Largest platen imbalance before the peak, over every checked row, and over those
     /// outside load releases (the balance check: `quasi_static`).
     pub platen_imbalance_max: f64,
-    #[serde(default)]
+    #[serde(default = "f64_nan")]
     pub platen_imbalance_loading_max: f64,
     pub energy_ratio_max: f64,
 }
 
-fn f64_nan() -> f64 {
+/// The serde default of a reading that an older record lacks.
+pub(crate) fn f64_nan() -> f64 {
     f64::NAN
 }
 

@@ -20,6 +20,7 @@ pub use crate::lab_test::dfn::mean_sd;
 pub mod plots;
 pub mod report;
 
+use crate::lab_test::measurement::f64_nan;
 use crate::lab_test::pattern::{similarity, FailurePattern};
 use crate::scene::{RevCriteria, Scene};
 use serde::{Deserialize, Serialize};
@@ -240,10 +241,6 @@ pub fn directional_ucs(rows: &[RevRow], size: f64) -> Option<DirectionalUcs> {
         ratio: max.1 / min.1,
         by_orientation,
     })
-}
-
-fn f64_nan() -> f64 {
-    f64::NAN
 }
 
 /// One finished specimen, as rev.csv has it.
